@@ -1,0 +1,32 @@
+# Primary config of `flexilc run`. Every parameter and path lives in conf/ or experiments/.
+defaults:
+  - base_config        # dataclass schema (flexilc/config/schema.py): typos and wrong types fail early
+  - _self_
+  - plant: two_link_paper
+  - feedback: pd_link
+  - learner: third_order
+  - scenario: nominal
+  - reference: paper
+  - experiment: null   # named presets in experiments/, e.g. experiment=sec6_1_nominal_paper
+
+trials: 30             # number of learning trials (≥ 1); the first runs with v = 0
+seed: 0                # seed of the measurement noise
+
+sim:
+  dt: 0.001            # RK4 step and sampling period, s
+  T: 3.0               # trial horizon, s
+  q_bound: 20.0        # |q_i| beyond this (rad) counts as divergence
+
+output:
+  rerun: true          # write run.rrd (Rerun recording) beside the Parquet files
+  progress: auto       # progress bar: auto (only on a terminal), always, never
+
+hydra:
+  job:
+    name: flexilc
+    chdir: false
+  run:
+    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${learner.name}_${scenario.name}
+  sweep:
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${hydra.job.num}_${learner.name}_${scenario.name}

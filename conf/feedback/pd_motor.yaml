@@ -1,0 +1,7 @@
+# Motor-side PD of section 2, eq. 3: u = Kp (qd - th) + Kd (dqd - dth) + v.
+# The paper gives no gains. flexilc's choice: the motor loop J s^2 + Kd s + (Kp + K) has
+# natural frequency sqrt((500 + 1000) / 5) = 17.3 rad/s and damping ratio 0.58; no gravity
+# compensation, so the learner has to supply the gravity torque (see README).
+law: motor_pd
+kp: [500.0, 500.0]   # N·m/rad
+kd: [100.0, 100.0]   # N·m·s/rad

@@ -1,0 +1,5 @@
+# @package _global_
+# Paper section 6.2, error in the initial setting: third_order, the paper's law as printed (acceleration error).
+defaults:
+  - override /scenario: initial_error
+  - override /learner: third_order

@@ -1,0 +1,5 @@
+# @package _global_
+# Paper section 6.3, m2 +20 %, measurement noise and initial error: third_order, the paper's law as printed (acceleration error).
+defaults:
+  - override /scenario: disturbance
+  - override /learner: third_order

@@ -1,0 +1,80 @@
+"""``flexilc bench``: time one default trial of the compiled kernel, next to plain C.
+
+Both kernels run the same RK4 trial (T = 3 s, dt = 1 ms, default plant and feedback,
+v = 0) alternately in one process, so that machine noise hits both alike; medians and
+their ratio are reported. The C twin (``flexilc/sim/kernel_c.c``) is compiled with the
+system C compiler at -O2 when one is available.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from flexilc.sim import ClosedLoop
+
+C_SOURCE = Path(__file__).with_name("sim") / "kernel_c.c"
+
+
+def _compile_c(workdir: Path):
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None, "no C compiler found"
+    lib = workdir / "kernel_c.so"
+    res = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(lib), str(C_SOURCE), "-lm"],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        return None, f"C compile failed: {res.stderr.strip()[:200]}"
+    dll = ctypes.CDLL(str(lib))
+    ptr = ctypes.POINTER(ctypes.c_double)
+    dll.rk4_trial.argtypes = [ptr, ptr, ptr, ptr, ptr, ctypes.c_int, ctypes.c_double, ptr, ptr, ptr]
+    dll.rk4_trial.restype = ctypes.c_int
+    return dll, None
+
+
+def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
+    """Median wall time of one trial, ms, for the compiled kernel and its C twin."""
+    N, n = loop.grid.n_samples, loop.n_joints
+    x0, v = loop.initial_state(), np.zeros((N, n))
+    t0 = time.perf_counter()
+    first = loop.simulate(x0, v)
+    result = {"trial_ms": None, "first_call_s": round(time.perf_counter() - t0, 3),
+              "samples": N, "dt": loop.grid.dt, "T": loop.grid.T, "repeats": repeats}
+    with tempfile.TemporaryDirectory() as tmp:
+        dll, why = _compile_c(Path(tmp))
+        c_call = None
+        if dll is not None and n == 2:
+            _, p, fb, ref_p = loop._packed
+            X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
+            arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (p, fb, ref_p, x0, v)]
+            ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, X, DDQ, U)]
+
+            def c_call():
+                dll.rk4_trial(*ptrs[:5], N, loop.grid.dt, *ptrs[5:])
+            c_call()
+            result["c_max_abs_diff"] = float(np.abs(X - first.x).max())
+        elif dll is not None:
+            why = "the C twin covers the two-link plant only"
+        kernel_times, c_times = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            loop.simulate(x0, v)
+            kernel_times.append(time.perf_counter() - t0)
+            if c_call is not None:
+                t0 = time.perf_counter()
+                c_call()
+                c_times.append(time.perf_counter() - t0)
+    result["trial_ms"] = round(1e3 * float(np.median(kernel_times)), 4)
+    if c_times:
+        result["c_trial_ms"] = round(1e3 * float(np.median(c_times)), 4)
+        result["ratio_to_c"] = round(result["trial_ms"] / result["c_trial_ms"], 3)
+    else:
+        result["c_trial_ms"] = None
+        result["c_skipped"] = why
+    return result

@@ -1,0 +1,1 @@
+"""The command line: Typer commands at the edge, real Hydra for composed runs."""

@@ -1,0 +1,25 @@
+"""Exceptions that the command line turns into one clear line and an exit status."""
+
+
+class ConfigError(ValueError):
+    """A user-supplied value is invalid (exit status 2). The message names the value."""
+
+
+class DivergenceError(RuntimeError):
+    """A trial left the admissible state set (exit status 3).
+
+    Parameters
+    ----------
+    trial : int
+        1-based trial number that diverged.
+    t : float
+        Time within the trial, s, of the first inadmissible sample.
+    reason : str
+        What was seen (non-finite state or a link angle beyond the bound).
+    """
+
+    def __init__(self, trial: int, t: float, reason: str):
+        self.trial = trial
+        self.t = t
+        self.reason = reason
+        super().__init__(f"trial {trial} diverged at t = {t:.4f} s: {reason}")

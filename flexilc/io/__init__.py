@@ -1,0 +1,1 @@
+"""Edges: files written from a :class:`flexilc.history.History` and read back."""

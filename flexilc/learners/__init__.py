@@ -1,0 +1,7 @@
+"""Learning laws. A learner maps past inputs and past measured errors to the next input
+and never calls the simulator, so the same object can drive a real arm."""
+
+from flexilc.learners.higher_order import ErrorSignal, HigherOrderILC
+from flexilc.learners.q_filter import ZeroPhaseLowPass
+
+__all__ = ["ErrorSignal", "HigherOrderILC", "ZeroPhaseLowPass"]

@@ -1,0 +1,136 @@
+"""The p-th order learning law of eq. 7.
+
+.. math::
+
+    v_{k+1}(t) = \\mathcal{Q}\\Big[\\sum_{i=1}^{p} A_i\\, v_{k+1-i}(t)
+                 + \\sum_{i=1}^{p} B_i\\, \\varepsilon_{k+1-i}(t + \\lambda\\,dt)\\Big]
+
+with diagonal gains A_i, B_i (eq. 7), the learning error ε a weighted sum of the
+position, velocity and acceleration errors (the paper's example uses ε = e_ddq), an
+optional zero-phase low-pass Q-filter 𝒬 and an optional lead of λ samples. With p = 1,
+A = 1 it is the classic first-order law. History before the first trial counts as zero.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from flexilc.errors import ConfigError
+from flexilc.learners.q_filter import ZeroPhaseLowPass
+
+
+@dataclass(frozen=True)
+class ErrorSignal:
+    """ε = w_q e_q + w_dq e_dq + w_ddq e_ddq, the error channel a learner uses.
+
+    Parameters
+    ----------
+    w_q : float
+        Weight on e_q = q_d − q, 1/s² (so ε has units of rad/s²).
+    w_dq : float
+        Weight on e_dq = dq_d − dq, 1/s.
+    w_ddq : float
+        Weight on e_ddq = ddq_d − ddq, dimensionless.
+    """
+
+    w_q: float = 0.0
+    w_dq: float = 0.0
+    w_ddq: float = 1.0
+
+    def __post_init__(self):
+        w = self.weights
+        if not np.all(np.isfinite(w)) or not np.any(w != 0):
+            raise ConfigError(f"learner.error weights must be finite and not all zero, got {w.tolist()}")
+
+    @property
+    def weights(self) -> np.ndarray:
+        """(w_q, w_dq, w_ddq), shape (3,)."""
+        return np.array([self.w_q, self.w_dq, self.w_ddq], dtype=float)
+
+    def __call__(self, errors: np.ndarray) -> np.ndarray:
+        """Combine ``errors`` of shape (3, N, n) (e_q, e_dq, e_ddq) into ε of shape (N, n)."""
+        return np.tensordot(self.weights, errors, axes=1)
+
+
+def shift_lead(x: np.ndarray, lead: int) -> np.ndarray:
+    """x(t + lead·dt) along axis 0, zero beyond the horizon; shape preserved."""
+    if lead == 0:
+        return x
+    out = np.zeros_like(x)
+    out[:-lead] = x[lead:]
+    return out
+
+
+@dataclass(frozen=True)
+class HigherOrderILC:
+    """p-th order ILC law, eq. 7.
+
+    Parameters
+    ----------
+    A : ndarray, shape (p, n)
+        Diagonals of A_1 … A_p, dimensionless; row i weighs v_{k+1−i}.
+    B : ndarray, shape (p, n)
+        Diagonals of B_1 … B_p, N·m per unit of ε; row i weighs ε_{k+1−i}.
+    error : ErrorSignal
+        The learning error channel.
+    q_filter : ZeroPhaseLowPass or None
+        Optional zero-phase low-pass on the update.
+    lead : int
+        Time shift of ε in samples (≥ 0).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    error: ErrorSignal
+    q_filter: ZeroPhaseLowPass | None = None
+    lead: int = 0
+
+    def __post_init__(self):
+        A, B = np.atleast_2d(np.asarray(self.A, float)), np.atleast_2d(np.asarray(self.B, float))
+        if A.shape != B.shape:
+            raise ConfigError(f"learner: A and B must have the same shape (order × joints), got {A.shape} and {B.shape}")
+        if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
+            raise ConfigError("learner: A and B must be finite")
+        if self.lead < 0:
+            raise ConfigError(f"learner.lead must be ≥ 0 samples, got {self.lead}")
+        object.__setattr__(self, "A", A)
+        object.__setattr__(self, "B", B)
+
+    @property
+    def order(self) -> int:
+        """p, the number of past trials the law uses (eq. 7)."""
+        return self.A.shape[0]
+
+    @property
+    def eq9_residual(self) -> np.ndarray:
+        """ΣA_i − 1 per joint, shape (n,); eq. 9 asks for zero."""
+        return self.A.sum(axis=0) - 1.0
+
+    def learning_error(self, errors: np.ndarray) -> np.ndarray:
+        """ε(t + lead·dt) from measured errors of shape (3, N, n); returns shape (N, n)."""
+        return shift_lead(self.error(errors), self.lead)
+
+    def next_input(self, past_inputs: Sequence[np.ndarray], past_errors: Sequence[np.ndarray]) -> np.ndarray:
+        """v_{k+1} from the most recent trials (eq. 7).
+
+        Parameters
+        ----------
+        past_inputs : sequence of ndarray, each (N, n)
+            v_k, v_{k−1}, … most recent first, N·m. Fewer than p entries: the rest count as zero.
+        past_errors : sequence of ndarray, each (3, N, n)
+            Measured (e_q, e_dq, e_ddq) of the same trials, most recent first.
+
+        Returns
+        -------
+        ndarray, shape (N, n)
+            The learning input of the next trial, N·m.
+        """
+        if len(past_inputs) != len(past_errors) or not past_inputs:
+            raise ValueError("need the same positive number of past inputs and past errors")
+        v_next = np.zeros_like(past_inputs[0])
+        for i, (v_i, e_i) in enumerate(zip(past_inputs[: self.order], past_errors[: self.order])):
+            v_next += self.A[i] * v_i + self.B[i] * self.learning_error(e_i)
+        return self.q_filter(v_next) if self.q_filter is not None else v_next

@@ -1,0 +1,56 @@
+"""Zero-phase low-pass Q-filter for the learning update.
+
+A Butterworth filter applied forward and backward (``scipy.signal.filtfilt``): no phase
+lag, magnitude |Q(e^{jω})|², which is what a convergence check must use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import signal
+
+from flexilc.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class ZeroPhaseLowPass:
+    """Forward–backward Butterworth low-pass.
+
+    Parameters
+    ----------
+    cutoff_hz : float
+        −3 dB frequency of one pass, Hz (0 < cutoff < Nyquist).
+    order : int
+        Butterworth order of one pass (≥ 1).
+    dt : float
+        Sample time, s.
+    """
+
+    cutoff_hz: float
+    order: int
+    dt: float
+    _ba: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        nyquist = 0.5 / self.dt
+        if not 0 < self.cutoff_hz < nyquist:
+            raise ConfigError(f"learner.q_filter.cutoff_hz must be in (0, {nyquist:g}) Hz, got {self.cutoff_hz}")
+        if self.order < 1:
+            raise ConfigError(f"learner.q_filter.order must be ≥ 1, got {self.order}")
+        object.__setattr__(self, "_ba", signal.butter(self.order, self.cutoff_hz / nyquist))
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Filter along time (axis 0); ``x`` has shape (N, ...)."""
+        b, a = self._ba
+        return signal.filtfilt(b, a, x, axis=0)
+
+    def gain(self, omega: np.ndarray) -> np.ndarray:
+        """|Q(e^{jωdt})| of the whole zero-phase filter, i.e. the one-pass magnitude squared.
+
+        ``omega`` in rad/s.
+        """
+        b, a = self._ba
+        _, h = signal.freqz(b, a, worN=np.asarray(omega) * self.dt)
+        return np.abs(h) ** 2

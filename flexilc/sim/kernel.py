@@ -1,0 +1,108 @@
+"""Compiled fixed-step RK4 for one trial of an elastic-joint arm under linear feedback.
+
+Conventions (MODEL.md): the learning input v is held over each step (zero-order hold),
+the feedback law and the reference are evaluated at every stage time, and the measured
+signals at sample j are the state x(t_j) and the link acceleration given by the model at
+x(t_j) and v(t_j), which is also the first RK4 stage.
+
+The plant enters as a compiled ``accel(p, x, u, ddq, ddth)`` function (for instance
+:func:`flexilc.plant.two_link.accel`); a new elastic-joint plant only provides its own.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from flexilc.reference import evaluate as reference_at
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _closed_loop(accel, p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
+    """dx/dt of the closed loop at (t, x) with the held learning input v[j]; also writes u."""
+    n = v.shape[1]
+    reference_at(ref_p, t, qd, dqd, ddqd)
+    for i in range(n):
+        u[i] = (fb[0, i] * (qd[i] - x[i]) + fb[1, i] * (qd[i] - x[2 * n + i]) + fb[2, i] * dqd[i]
+                - fb[3, i] * x[n + i] - fb[4, i] * x[3 * n + i] + v[j, i])
+    accel(p, x, u, ddq, ddth)
+    for i in range(n):
+        dx[i] = x[n + i]
+        dx[n + i] = ddq[i]
+        dx[2 * n + i] = x[3 * n + i]
+        dx[3 * n + i] = ddth[i]
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_trial(accel, p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
+    """Simulate one trial; fill X (N, 4n), DDQ (N, n), U (N, n) in place.
+
+    Parameters
+    ----------
+    accel : compiled function
+        Plant accelerations, see module docstring.
+    p : ndarray
+        Packed plant parameters.
+    fb : ndarray, shape (5, n)
+        Linear feedback gains (:class:`flexilc.feedback.LinearFeedback`).
+    ref_p : ndarray
+        Packed reference parameters (:mod:`flexilc.reference`).
+    x0 : ndarray, shape (4n,)
+        Initial state.
+    v : ndarray, shape (N, n)
+        Learning input at the samples, N·m.
+    dt : float
+        Step, s.
+    q_bound : float
+        Admissible |q_i|, rad.
+
+    Returns
+    -------
+    int
+        −1 when every sample is finite and within the bound, else the first bad sample j.
+    """
+    N, n = v.shape
+    nx = x0.shape[0]
+    x = x0.copy()
+    xs = np.empty(nx)
+    k1 = np.empty(nx)
+    k2 = np.empty(nx)
+    k3 = np.empty(nx)
+    k4 = np.empty(nx)
+    u = np.empty(n)
+    ddq = np.empty(n)
+    ddth = np.empty(n)
+    qd = np.empty(n)
+    dqd = np.empty(n)
+    ddqd = np.empty(n)
+    h2 = 0.5 * dt
+    for j in range(N):
+        t = j * dt
+        for m in range(nx):
+            X[j, m] = x[m]
+        _closed_loop(accel, p, fb, ref_p, t, x, v, j, k1, u, ddq, ddth, qd, dqd, ddqd)
+        bad = False
+        for i in range(n):
+            DDQ[j, i] = ddq[i]
+            U[j, i] = u[i]
+            if not (abs(x[i]) <= q_bound) or not np.isfinite(ddq[i]):
+                bad = True
+        for m in range(nx):
+            if not np.isfinite(x[m]):
+                bad = True
+        if bad:
+            return j
+        if j == N - 1:
+            break
+        for m in range(nx):
+            xs[m] = x[m] + h2 * k1[m]
+        _closed_loop(accel, p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
+        for m in range(nx):
+            xs[m] = x[m] + h2 * k2[m]
+        _closed_loop(accel, p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
+        for m in range(nx):
+            xs[m] = x[m] + dt * k3[m]
+        _closed_loop(accel, p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
+        for m in range(nx):
+            x[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+    return -1

@@ -1,0 +1,105 @@
+"""One trial of the closed loop: plant + feedback + reference on a time grid."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flexilc.errors import ConfigError
+from flexilc.feedback import LinearFeedback
+from flexilc.plant import TwoLinkElastic
+from flexilc.plant.two_link import accel as two_link_accel
+from flexilc.reference import CosineReference
+from flexilc.sim.grid import TimeGrid
+from flexilc.sim.kernel import rk4_trial
+
+#: Compiled acceleration function of each plant class.
+ACCEL = {TwoLinkElastic: two_link_accel}
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """What one trial produced on the grid.
+
+    Attributes
+    ----------
+    x : ndarray, shape (N, 4n)
+        State (q, dq, th, dth) at the samples, rad and rad/s.
+    ddq : ndarray, shape (N, n)
+        Link acceleration from the model at x(t_j) and v(t_j), rad/s².
+    u : ndarray, shape (N, n)
+        Motor torque at the samples, N·m.
+    bad_sample : int
+        −1 if the trial stayed admissible, else the first inadmissible sample index.
+    """
+
+    x: np.ndarray
+    ddq: np.ndarray
+    u: np.ndarray
+    bad_sample: int
+
+    @property
+    def ok(self) -> bool:
+        return self.bad_sample < 0
+
+
+@dataclass(frozen=True)
+class ClosedLoop:
+    """The plant under its stabilising feedback, following a reference on a grid.
+
+    Parameters
+    ----------
+    plant : TwoLinkElastic
+        True plant parameters.
+    feedback : LinearFeedback
+        Stabilising feedback u_1 (eq. 2).
+    reference : CosineReference
+        Desired link trajectory.
+    grid : TimeGrid
+        Sampling and integration grid.
+    q_bound : float
+        Admissible |q_i|, rad; a trial beyond it counts as diverged.
+    """
+
+    plant: TwoLinkElastic
+    feedback: LinearFeedback
+    reference: CosineReference
+    grid: TimeGrid
+    q_bound: float = 20.0
+    _packed: tuple = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        if not self.q_bound > 0:
+            raise ConfigError(f"sim.q_bound must be > 0 rad, got {self.q_bound}")
+        n = self.plant.n_joints
+        if self.reference.n_joints != n or self.feedback.gains.shape != (5, n):
+            raise ConfigError(f"plant has {n} joints but the reference has {self.reference.n_joints} "
+                              f"and the feedback {self.feedback.gains.shape[1]}")
+        if type(self.plant) not in ACCEL:
+            raise ConfigError(f"no compiled kernel registered for plant {type(self.plant).__name__}")
+        object.__setattr__(self, "_packed", (
+            ACCEL[type(self.plant)], self.plant.kernel_params(),
+            np.ascontiguousarray(self.feedback.gains, dtype=np.float64), self.reference.kernel_params()))
+
+    @property
+    def n_joints(self) -> int:
+        return self.plant.n_joints
+
+    def initial_state(self, delta=None) -> np.ndarray:
+        """x(0): links at q_d(0) + δ, at rest, rotors deflected by gravity (MODEL.md), shape (4n,)."""
+        qd0 = self.reference.sample(np.zeros(1))[0][0]
+        delta = np.zeros(self.n_joints) if delta is None else np.asarray(delta, dtype=float)
+        return self.plant.rest_state(qd0 + delta)
+
+    def simulate(self, x0: np.ndarray, v: np.ndarray) -> TrialResult:
+        """Run one trial from ``x0`` (shape (4n,)) with learning input ``v`` (N·m, shape (N, n))."""
+        N, n = self.grid.n_samples, self.n_joints
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        if v.shape != (N, n):
+            raise ValueError(f"v must have shape {(N, n)}, got {v.shape}")
+        X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
+        accel, p, fb, ref_p = self._packed
+        bad = rk4_trial(accel, p, fb, ref_p, np.asarray(x0, dtype=np.float64), v, self.grid.dt,
+                        float(self.q_bound), X, DDQ, U)
+        return TrialResult(x=X, ddq=DDQ, u=U, bad_sample=int(bad))

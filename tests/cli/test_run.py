@@ -1,0 +1,99 @@
+"""`flexilc run` end to end, through the installed console script and real Hydra."""
+
+import json
+import subprocess
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+
+def flexilc(*args, cwd=None):
+    return subprocess.run(["flexilc", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def test_run_writes_histories_snapshot_and_run_info(tmp_path):
+    out = tmp_path / "run"
+    res = flexilc("run", "scenario=disturbance", "learner=third_order", "trials=3", f"hydra.run.dir={out}")
+    assert res.returncode == 0, res.stderr
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "complete" and info["trials_completed"] == 3
+    assert info["learner"] == "third_order" and info["scenario"] == "disturbance"
+    assert info["versions"]["numpy"] and info["wall_time_s"] > 0
+    assert (out / ".hydra" / "config.yaml").exists() and (out / ".hydra" / "overrides.yaml").exists()
+    df = pd.read_parquet(out / "errors.parquet")
+    assert set(df.trial) == {1, 2, 3} and set(df.joint) == {1, 2} and df.k.max() == 3000
+    assert (df.learner == "third_order").all() and (df.seed == 0).all()
+    summary = pd.read_parquet(out / "summary.parquet")
+    last = summary[summary.trial == 3].sort_values("joint").max_abs_e_q.to_numpy()
+    assert last.tolist() == pytest.approx(info["max_abs_e_q_last"])
+    assert (out / "run.rrd").stat().st_size > 0
+
+
+@pytest.mark.parametrize("override,named", [
+    ("learner=fourth_order", "learner/fourth_order"),
+    ("trails=3", "trails"),
+    ("trials=abc", "abc"),
+    ("plant.m1=-0.5", "plant.m1"),
+    ("plant.K=[1000,-5]", "plant.K[1]"),
+    ("sim.dt=-0.001", "sim.dt"),
+    ("sim.dt=3.0", "sim.dt"),
+    ("trials=0", "trials"),
+    ("learner.order=2", "learner.A"),
+    ("+plant.m3=1", "plant.m3"),
+])
+def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, override, named):
+    res = flexilc("run", override, f"hydra.run.dir={tmp_path / 'bad'}")
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0] and "Traceback" not in res.stderr, res.stderr
+
+
+def test_paper_literal_feedback_diverges_with_status_3(tmp_path):
+    out = tmp_path / "div"
+    res = flexilc("run", "feedback=paper_literal", f"hydra.run.dir={out}")
+    assert res.returncode == 3
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "diverged" in lines[0] and "trial 1" in lines[0], res.stderr
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "diverged" and info["diverged_trial"] == 1 and 0 < info["diverged_t"] < 3
+    assert info["trials_completed"] == 0
+
+
+def test_cfg_job_prints_the_config_without_running(tmp_path):
+    res = flexilc("run", "--cfg", "job", "learner=first_order", cwd=tmp_path)
+    assert res.returncode == 0 and "name: first_order" in res.stdout
+    assert not (tmp_path / "outputs").exists()
+
+
+def test_default_run_lands_in_outputs(tmp_path):
+    res = flexilc("run", "trials=1", "output.rerun=false", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    runs = list((tmp_path / "outputs" / "runs").iterdir())
+    assert len(runs) == 1 and (runs[0] / "errors.parquet").exists()
+
+
+@pytest.mark.slow
+def test_multirun_writes_six_result_sets(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = flexilc("run", "-m", "learner=first_order,third_order", "scenario=nominal,initial_error,disturbance",
+                  "trials=2", "output.rerun=false", f"hydra.sweep.dir={sweep}")
+    assert res.returncode == 0, res.stderr
+    dirs = sorted(p for p in sweep.iterdir() if p.is_dir())
+    assert len(dirs) == 6
+    seen = set()
+    for d in dirs:
+        info = json.loads((d / "run.json").read_text())
+        assert info["status"] == "complete"
+        seen.add((info["learner"], info["scenario"]))
+        assert pd.read_parquet(d / "errors.parquet").trial.max() == 2
+    assert len(seen) == 6 and (sweep / "multirun.yaml").exists()
+
+
+def test_bench_prints_one_json_object():
+    res = flexilc("bench", "--repeats", "5")
+    assert res.returncode == 0, res.stderr
+    data = json.loads(res.stdout)
+    assert data["trial_ms"] > 0 and data["samples"] == 3001
+    if data["c_trial_ms"] is not None:
+        assert data["c_max_abs_diff"] < 1e-9 and data["ratio_to_c"] > 0

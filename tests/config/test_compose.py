@@ -1,0 +1,43 @@
+from pathlib import Path
+
+import pytest
+
+from flexilc.cli.hydra_entry import one_line
+from flexilc.config.compose import CONFIG_DIR, compose_config
+from tests.conftest import setup_for
+
+GROUPS = ("plant", "feedback", "learner", "scenario", "reference")
+
+
+@pytest.mark.parametrize("group", GROUPS)
+def test_every_group_option_builds(group):
+    for path in sorted((Path(CONFIG_DIR) / group).glob("*.yaml")):
+        setup_for(f"{group}={path.stem}")
+
+
+def test_every_experiment_preset_builds():
+    presets = sorted((Path(CONFIG_DIR) / "experiment").glob("*.yaml"))
+    assert presets, "experiments/ is reachable as the experiment group"
+    for path in presets:
+        cfg = compose_config([f"experiment={path.stem}"])
+        setup_for(f"experiment={path.stem}")
+        assert cfg.learner.name and cfg.scenario.name
+
+
+def test_paper_laws_are_exactly_model_md():
+    third = setup_for("learner=third_order").learner
+    first = setup_for("learner=first_order").learner
+    assert third.A[:, 0].tolist() == [1.2, -0.15, -0.05]
+    assert third.B[:, 1].tolist() == pytest.approx([0.5 * 1.065, -0.5 * 0.1, 0.5 * 0.035])
+    assert first.A.tolist() == [[1.0, 1.0]] and first.B.tolist() == [[0.5, 0.5]]
+    for law in (first, third):
+        assert law.error.weights.tolist() == [0.0, 0.0, 1.0] and law.q_filter is None and law.lead == 0
+
+
+@pytest.mark.parametrize("override,named", [("trails=3", "trails"), ("trials=abc", "Integer"),
+                                            ("+feedback.k4=1", "k4"), ("learner.A=oops", "A"),
+                                            ("scenario.noise.q=abc", "noise.q")])
+def test_schema_rejects_typos_and_wrong_types(override, named):
+    with pytest.raises(Exception) as info:
+        setup_for(override)
+    assert named in one_line(info.value)

@@ -1,0 +1,35 @@
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+
+from flexilc.driver import run_trials
+from flexilc.io.parquet import read_errors, read_summary, write_history
+from tests.conftest import setup_for
+
+
+def test_parquet_round_trip(tmp_path):
+    s = setup_for("learner=third_order", "scenario=initial_error")
+    h = run_trials(s.loop, s.learner, s.scenario, 3, 0)
+    write_history(tmp_path, h, s.keys)
+    df = read_errors(tmp_path)
+    assert len(df) == 3 * 3001 * 2
+    assert list(df.columns[:7]) == ["trial", "k", "t", "joint", "e_q", "e_dq", "e_ddq"]
+    row = df[(df.trial == 2) & (df.k == 1234) & (df.joint == 2)].iloc[0]
+    assert row.e_q == h.errors[1, 0, 1234, 1] and row.e_ddq == h.errors[1, 2, 1234, 1]
+    assert row.t == h.t[1234] and row.learner == "third_order" and row.scenario == "initial_error"
+    wide = df.pivot_table(index=["trial", "k"], columns="joint", values="e_dq").to_numpy()
+    np.testing.assert_array_equal(wide.reshape(3, 3001, 2), h.errors[:, 1])
+    schema = pq.read_schema(tmp_path / "errors.parquet")
+    assert str(schema.field("learner").type).startswith("dictionary")
+    summary = read_summary(tmp_path)
+    assert len(summary) == 6
+    got = summary.sort_values(["trial", "joint"])["max_abs_e_q"].to_numpy().reshape(3, 2)
+    np.testing.assert_array_equal(got, h.max_abs("e_q"))
+
+
+def test_pandas_filters_read_one_trial(tmp_path):
+    s = setup_for("learner=first_order")
+    h = run_trials(s.loop, s.learner, s.scenario, 2, 0)
+    write_history(tmp_path, h, s.keys)
+    one = pd.read_parquet(tmp_path / "errors.parquet", filters=[("trial", "==", 2), ("joint", "==", 1)])
+    np.testing.assert_array_equal(one.e_q.to_numpy(), h.errors[1, 0, :, 0])

@@ -1,0 +1,52 @@
+import numpy as np
+
+from flexilc.driver import run_trials
+from tests.conftest import setup_for
+
+
+def test_first_trial_runs_with_zero_input_and_learning_follows_eq7():
+    s = setup_for("learner=first_order", "trials=2")
+    h = run_trials(s.loop, s.learner, s.scenario, 2, 0)
+    assert h.n_trials == 2 and h.status == "complete"
+    np.testing.assert_array_equal(h.v[0], 0)
+    np.testing.assert_allclose(h.v[1], 0.5 * h.errors[0, 2])   # v_2 = v_1 + B e_ddq,1 with v_1 = 0
+
+
+def test_errors_are_desired_minus_true():
+    s = setup_for("trials=1")
+    h = run_trials(s.loop, s.learner, s.scenario, 1, 0)
+    qd, dqd, ddqd = h.reference
+    np.testing.assert_allclose(h.errors[0, 0], qd - h.x[0, :, :2])
+    np.testing.assert_allclose(h.errors[0, 1], dqd - h.x[0, :, 2:4])
+    np.testing.assert_allclose(h.errors[0, 2], ddqd - h.ddq[0])
+    assert np.all(h.errors[0, 0, 0] == 0)  # nominal: q(0) = qd(0)
+
+
+def test_same_seed_same_run_other_seed_other_noise():
+    a = run_trials(*_disturbance(), 4, 7)
+    b = run_trials(*_disturbance(), 4, 7)
+    c = run_trials(*_disturbance(), 4, 8)
+    np.testing.assert_array_equal(a.errors, b.errors)
+    np.testing.assert_array_equal(a.v, b.v)
+    assert not np.array_equal(a.v[1], c.v[1])
+    np.testing.assert_array_equal(a.errors[0], c.errors[0])  # trial 1 has no learned input yet
+
+
+def _disturbance():
+    s = setup_for("scenario=disturbance")
+    return s.loop, s.learner, s.scenario
+
+
+def test_disturbance_scenario_changes_the_true_plant_only():
+    s = setup_for("scenario=disturbance")
+    assert s.loop.plant.m2 == 0.6 * 1.0 or abs(s.loop.plant.m2 - 0.6) < 1e-12
+    assert s.nominal.plant.m2 == 0.5
+    np.testing.assert_allclose(s.loop.initial_state()[:2] - s.loop.reference.sample(np.zeros(1))[0][0], 0)
+    np.testing.assert_allclose(s.scenario.delta, (0.002, 0.002))
+
+
+def test_divergence_keeps_finished_trials_and_reports_the_time():
+    s = setup_for("feedback=paper_literal")
+    h = run_trials(s.loop, s.learner, s.scenario, 5, 0)
+    assert h.status == "diverged" and h.diverged_trial == 1 and h.n_trials == 0
+    assert 0.0 < h.diverged_t < 3.0 and "bound" in h.diverged_reason
