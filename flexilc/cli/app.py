@@ -28,6 +28,17 @@ def run(ctx: typer.Context) -> None:
     run_hydra(run_task, list(ctx.args))
 
 
+@app.command(context_settings=HYDRA_ARGS)
+def analyze(ctx: typer.Context) -> None:
+    """Will this learner converge on this plant, and why: eq. 8, the lifted trial map, the
+    frequency map and a verdict. Takes the same overrides as `run`; writes analysis.json."""
+    from flexilc.cli.analyze_job import analyze_task
+    args = list(ctx.args)
+    if not any(a.startswith("hydra.run.dir=") for a in args):
+        args.append("hydra.run.dir=outputs/analysis/${now:%Y-%m-%d_%H-%M-%S}_${learner.name}")
+    run_hydra(analyze_task, args)
+
+
 @app.command()
 def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:

@@ -128,9 +128,17 @@ class HigherOrderILC:
         ndarray, shape (N, n)
             The learning input of the next trial, N·m.
         """
-        if len(past_inputs) != len(past_errors) or not past_inputs:
+        return self.update(past_inputs, [self.learning_error(e) for e in past_errors[: self.order]])
+
+    def update(self, past_inputs: Sequence[np.ndarray], past_eps: Sequence[np.ndarray]) -> np.ndarray:
+        """Eq. 7 on the learning error itself: v_{k+1} = 𝒬[Σ A_i v_{k+1−i} + Σ B_i ε_{k+1−i}].
+
+        ``past_inputs`` and ``past_eps`` (each (N, n), most recent first) as in :meth:`next_input`,
+        with ε already combined and shifted by the lead.
+        """
+        if len(past_inputs) != len(past_eps) or not past_inputs:
             raise ValueError("need the same positive number of past inputs and past errors")
         v_next = np.zeros_like(past_inputs[0])
-        for i, (v_i, e_i) in enumerate(zip(past_inputs[: self.order], past_errors[: self.order])):
-            v_next += self.A[i] * v_i + self.B[i] * self.learning_error(e_i)
+        for i, (v_i, eps_i) in enumerate(zip(past_inputs[: self.order], past_eps[: self.order])):
+            v_next += self.A[i] * v_i + self.B[i] * eps_i
         return self.q_filter(v_next) if self.q_filter is not None else v_next

@@ -2,6 +2,11 @@
 
 A Butterworth filter applied forward and backward (``scipy.signal.filtfilt``): no phase
 lag, magnitude |Q(e^{jω})|², which is what a convergence check must use.
+
+The edges use Gustafsson's initial conditions (``method="gust"``). filtfilt's default odd
+padding of a few samples is far too short for a cutoff this low relative to the sample rate:
+on 3001 samples at 0.4 Hz / 1 kHz it gives the lifted filter matrix a 2-norm of 16 (the
+edges amplify), against 1.01 with Gustafsson's method.
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ class ZeroPhaseLowPass:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Filter along time (axis 0); ``x`` has shape (N, ...)."""
         b, a = self._ba
-        return signal.filtfilt(b, a, x, axis=0)
+        return signal.filtfilt(b, a, x, axis=0, method="gust")
 
     def gain(self, omega: np.ndarray) -> np.ndarray:
         """|Q(e^{jωdt})| of the whole zero-phase filter, i.e. the one-pass magnitude squared.

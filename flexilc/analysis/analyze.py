@@ -1,0 +1,129 @@
+"""``flexilc analyze``: will this learner converge on this plant, and why.
+
+Puts together the paper's condition (eq. 8/9), the lifted analysis along the first
+trial of the nominal plant, the frequency map at chosen configurations, and the error
+norms that 30 (``trials``) nonlinear trials give, into one verdict.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from flexilc.analysis.convergence import one_trial_norm, predict_errors, spectral_radius
+from flexilc.analysis.eq8 import eq8_sums
+from flexilc.analysis.frequency import frequency_map, reference_energy_band
+from flexilc.analysis.lifted import OneTrialMaps, lifted_model
+from flexilc.config.build import RunSetup
+from flexilc.driver import run_trials, trial_errors
+from flexilc.scenario import Scenario
+
+#: A spectral radius within this of 1 is reported as 1 (no asymptotic contraction).
+RHO_TOL = 1e-9
+
+
+def default_configurations(setup: RunSetup) -> dict[str, np.ndarray]:
+    """Start, middle and end of the reference, rad."""
+    loop = setup.nominal
+    t = np.array([0.0, 0.5 * loop.reference.t_end, loop.grid.T])
+    qd = loop.reference.sample(t)[0]
+    return {"start": qd[0], "middle": qd[1], "end": qd[2]}
+
+
+def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, eq8: dict, bands: dict,
+            omega_ref: float) -> tuple[str, str]:
+    """One of three verdicts and its reason."""
+    low_bands = {name: [b for b in bs if b[0] <= omega_ref] for name, bs in bands.items()}
+    in_band = [f"{name}: {lo:.3g}–{hi:.3g} rad/s" for name, bs in low_bands.items() for lo, hi in bs]
+    if rho >= 1.0 - RHO_TOL:
+        reason = (f"spectral radius of the lifted trial map = {rho:.6f} ≥ 1, so the input error does not contract")
+        if in_band:
+            reason += (f"; the frequency factor is ≥ 1 inside the reference band (ω ≤ {omega_ref:.3g} rad/s): "
+                       + "; ".join(in_band))
+        if not eq8["holds"]:
+            reason += f"; eq. 8 fails too (sum = {eq8['value']:.3g})"
+        return "does not converge", reason
+    if bound < 1.0:
+        what = "‖M‖₂" if order == 1 else "the worst one-trial ratio of predicted error norms"
+        return "converges monotonically", f"ρ = {rho:.4g} < 1 and {what} = {bound:.4g} < 1"
+    growth = float(np.max(predicted_norms) / predicted_norms[0])
+    return ("converges asymptotically with transient growth",
+            f"ρ = {rho:.4g} < 1 but the monotonic bound is {bound:.4g} ≥ 1 "
+            f"(predicted error norm peaks at {growth:.3g}× its first value)")
+
+
+def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
+            configurations: dict[str, np.ndarray] | None = None, progress=None) -> dict:
+    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures."""
+    loop, learner = setup.nominal, setup.learner
+    timings = {}
+    t0 = time.perf_counter()
+    eq8 = eq8_sums(loop, learner)
+
+    # the linearisation trajectory: first trial of the nominal plant, v = 0, exact initial state
+    N, n = loop.grid.n_samples, loop.n_joints
+    x0, v0 = loop.initial_state(), np.zeros((N, n))
+    t1 = time.perf_counter()
+    model = lifted_model(loop, learner, x0, v0)
+    timings["lifted_jacobian_s"] = time.perf_counter() - t1
+    if progress:
+        progress("lifted Jacobian")
+    maps = OneTrialMaps(learner, model)
+    t1 = time.perf_counter()
+    rho = spectral_radius(maps)
+    timings["spectral_radius_s"] = time.perf_counter() - t1
+
+    # predicted (linear, lifted) against simulated (nonlinear) error norms, nominal plant
+    simulated = run_trials(loop, learner, Scenario(name="nominal"), trials, seed=0)
+    first = loop.simulate(x0, v0)
+    errors_1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
+    predicted = predict_errors(learner, model, learner.learning_error(errors_1), errors_1[0], trials)
+    sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)
+
+    if learner.order == 1:
+        t1 = time.perf_counter()
+        bound = one_trial_norm(maps)
+        timings["monotonic_bound_s"] = time.perf_counter() - t1
+        bound_method = "‖M_1‖₂ = ‖Q(I − B·H)‖₂ of the lifted one-trial map (largest singular value, ARPACK)"
+    else:
+        ratios = predicted["norm_e_q"][1:] / predicted["norm_e_q"][:-1]
+        bound = float(ratios.max())
+        bound_method = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ predicted by the lifted model "
+                        "(the one-step norm of a block companion is ≥ 1 for any p > 1)")
+    if progress:
+        progress("lifted bounds")
+
+    if omega is None:
+        omega = np.geomspace(0.05, np.pi / loop.grid.dt, 600)
+    configurations = configurations or default_configurations(setup)
+    freq = frequency_map(loop, learner, configurations, omega, trials)
+    omega_ref = reference_energy_band(loop)
+    bands = {name: c["bands"] for name, c in freq["configurations"].items()}
+    label, reason = verdict(rho["value"], bound, learner.order, predicted["norm_e_q"], eq8, bands, omega_ref)
+    timings["total_s"] = time.perf_counter() - t0
+
+    sim_max = simulated.max_abs("e_q")
+    K = simulated.n_trials
+    track = np.abs(predicted["norm_e_q"][:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
+    return {
+        "learner": setup.keys["learner"], "order": learner.order,
+        "verdict": label, "reason": reason,
+        "eq8_sum": eq8,
+        "spectral_radius": rho,
+        "monotonic_bound": {"value": bound, "method": bound_method},
+        "frequency_map": {
+            "reference_band_rad_s": omega_ref,
+            "configurations": {name: {k: v for k, v in c.items() if k != "factor"}
+                               for name, c in freq["configurations"].items()}},
+        "trials": {
+            "predicted_norm_e_q": predicted["norm_e_q"].tolist(),
+            "simulated_norm_e_q": sim_norm.tolist(),
+            "predicted_max_abs_e_q": predicted["max_abs_e_q"].tolist(),
+            "simulated_max_abs_e_q": sim_max.tolist(),
+            "simulated_status": simulated.status,
+            "max_relative_gap": float(track.max()) if K else None},
+        "timings_s": {k: round(v, 3) for k, v in timings.items()},
+        "_arrays": {"omega": omega, "factors": {k: c["factor"] for k, c in freq["configurations"].items()},
+                    "predicted": predicted["norm_e_q"], "simulated": sim_norm},
+    }

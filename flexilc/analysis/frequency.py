@@ -1,0 +1,99 @@
+"""Frequency-domain convergence map of a learner on the plant linearised at configurations.
+
+For the closed loop linearised at rest at q* (:mod:`flexilc.analysis.linearize`), the
+learner's channel responds to v as H(jω) = e^{jω·lead·dt} (w_q + w_dq jω + w_ddq (jω)²) G_q(jω).
+The per-frequency recursion of eq. 7 has coefficients a_i(ω) = Q(ω)(A_i − B_i H(jω)), with a
+zero-phase (forward–backward) Q counted as |Q|² = :meth:`ZeroPhaseLowPass.gain`.
+The convergence factor is the largest root modulus of det(w^p I − Σ a_i(ω) w^{p−i}) = 0, i.e.
+the spectral radius of the block companion of the a_i(ω); for p = 1 and one joint it is
+|Q(1 − L G)|.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from flexilc.analysis.convergence import small_companion
+from flexilc.analysis.linearize import linearize, link_response
+from flexilc.learners import HigherOrderILC
+from flexilc.sim import ClosedLoop
+
+
+def channel_response(learner: HigherOrderILC, G_q: np.ndarray, omega: np.ndarray, dt: float) -> np.ndarray:
+    """H(jω) of the learner's channel from G_q(jω) (shape (W, n, n)); same shape."""
+    w_q, w_dq, w_ddq = learner.error.weights
+    s = 1j * omega
+    scale = np.exp(s * learner.lead * dt) * (w_q + w_dq * s + w_ddq * s**2)
+    return scale[:, None, None] * G_q
+
+
+def q_gain(learner: HigherOrderILC, omega: np.ndarray) -> np.ndarray:
+    """|Q| as it acts on the update at ω (rad/s): |Q_one_pass|² for the zero-phase filter, else 1."""
+    return np.ones_like(omega) if learner.q_filter is None else learner.q_filter.gain(omega)
+
+
+def convergence_factor(learner: HigherOrderILC, H: np.ndarray, Q: np.ndarray) -> np.ndarray:
+    """Largest root modulus of the per-frequency recursion; H (W, n, n), Q (W,) -> (W,)."""
+    out = np.empty(len(Q))
+    for k in range(len(Q)):
+        blocks = [Q[k] * (np.diag(learner.A[i]) - np.diag(learner.B[i]) @ H[k]) for i in range(learner.order)]
+        out[k] = np.abs(np.linalg.eigvals(small_companion(blocks))).max()
+    return out
+
+
+def transient_growth(learner: HigherOrderILC, H: np.ndarray, Q: np.ndarray, trials: int) -> float:
+    """max over ω and k ≤ K of ‖𝒜(ω)^k‖₂ restricted to the input rows (top block row)."""
+    worst = 0.0
+    n = H.shape[1]
+    for k in range(len(Q)):
+        blocks = [Q[k] * (np.diag(learner.A[i]) - np.diag(learner.B[i]) @ H[k]) for i in range(learner.order)]
+        C = small_companion(blocks)
+        P = np.eye(C.shape[0], dtype=C.dtype)
+        for _ in range(trials):
+            P = C @ P
+            worst = max(worst, float(np.linalg.norm(P[:n], 2)))
+    return worst
+
+
+def unstable_bands(omega: np.ndarray, factor: np.ndarray) -> list[tuple[float, float]]:
+    """Contiguous frequency intervals (rad/s) where the factor is ≥ 1."""
+    bad = factor >= 1.0
+    bands, start = [], None
+    for k, b in enumerate(bad):
+        if b and start is None:
+            start = k
+        if start is not None and (not b or k == len(bad) - 1):
+            stop = k if b else k - 1
+            bands.append((float(omega[start]), float(omega[stop])))
+            start = None
+    return bands
+
+
+def reference_energy_band(loop: ClosedLoop, fraction: float = 0.99) -> float:
+    """ω (rad/s) below which ``fraction`` of the reference velocity's energy lies."""
+    t = loop.grid.t
+    dqd = loop.reference.sample(t)[1]
+    spec = (np.abs(np.fft.rfft(dqd, axis=0)) ** 2).sum(axis=1)
+    omega = 2 * np.pi * np.fft.rfftfreq(len(t), loop.grid.dt)
+    cum = np.cumsum(spec) / spec.sum()
+    return float(omega[np.searchsorted(cum, fraction)])
+
+
+def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dict[str, np.ndarray],
+                  omega: np.ndarray, trials: int) -> dict:
+    """Convergence factor per frequency at each configuration.
+
+    Returns a dict with ``omega`` (rad/s) and, per configuration name, ``factor`` (W,),
+    ``max``, ``bands`` (where ≥ 1) and ``transient_growth``.
+    """
+    Q = q_gain(learner, omega)
+    out = {"omega": omega, "configurations": {}}
+    for name, q_star in configurations.items():
+        A, B = linearize(loop, q_star)
+        H = channel_response(learner, link_response(A, B, omega), omega, loop.grid.dt)
+        factor = convergence_factor(learner, H, Q)
+        out["configurations"][name] = {
+            "q": np.asarray(q_star).tolist(), "factor": factor, "max": float(factor.max()),
+            "omega_at_max": float(omega[int(np.argmax(factor))]), "bands": unstable_bands(omega, factor),
+            "transient_growth": transient_growth(learner, H[::8], Q[::8], trials)}
+    return out
