@@ -7,7 +7,12 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
+import subprocess
 import sys
+import time
+from pathlib import Path
 
 import typer
 
@@ -52,6 +57,43 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
     print(json.dumps(run_bench(setup.nominal, repeats=repeats)))
+
+
+@app.command("figures")
+def figures_cmd(path: Path = typer.Argument(..., help="A run directory or a sweep directory."),
+                out: Path = typer.Option(None, help="Where to write the figures (default: PATH/figures).")) -> None:
+    """Render the comparison figures from saved Parquet alone (nothing is simulated)."""
+    from flexilc.cli.reproduce import figures
+    out_dir, files = figures(path, out)
+    print(f"flexilc: {len(files)} figure files -> {out_dir}")
+
+
+@app.command("reproduce")
+def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outputs/reproduce/<date_time>)."),
+                  overrides: list[str] = typer.Argument(None, help="Extra overrides for every run, e.g. output.rerun=false")) -> None:
+    """Rerun the paper's section 6 (every sec6_* preset), write figures and report.md with a
+    verdict on each claim."""
+    from flexilc.cli.reproduce import reproduce
+    out_dir = out or Path("outputs") / "reproduce" / time.strftime("%Y-%m-%d_%H-%M-%S")
+    path, claims, wall = reproduce(out_dir, list(overrides or []))
+    for c in claims:
+        print(f"- {c.claim}: {c.verdict}\n    {c.measured}")
+    print(f"flexilc: report -> {path} ({wall:.1f} s)")
+
+
+@app.command()
+def view(run_dir: Path = typer.Argument(..., help="A run directory holding run.rrd.")) -> None:
+    """Open the Rerun viewer on a run's timeline, or say how when there is no display."""
+    rrd = run_dir / "run.rrd" if run_dir.is_dir() else run_dir
+    if not rrd.exists():
+        raise ConfigError(f"no Rerun recording at {rrd} (was the run made with output.rerun=false?)")
+    has_display = sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    viewer = shutil.which("rerun")
+    if has_display and viewer:
+        raise SystemExit(subprocess.call([viewer, str(rrd)]))
+    print(f"flexilc: no display here. To review {rrd}:\n"
+          f"  on a machine with a display:  rerun {rrd}\n"
+          f"  or in a browser, from here:   rerun --web-viewer --bind 127.0.0.1 {rrd}   (then open the printed URL)")
 
 
 def main() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+from hydra.experimental.callback import Callback
 from tqdm import tqdm
 
 from flexilc.errors import ConfigError
@@ -15,3 +16,26 @@ def progress(total: int, desc: str, mode: str = "auto") -> tqdm:
         raise ConfigError(f"output.progress must be auto, always or never, got {mode!r}")
     disable = mode == "never" or (mode == "auto" and not sys.stderr.isatty())
     return tqdm(total=total, desc=desc, unit="trial", disable=disable, leave=False, file=sys.stderr)
+
+
+class RunProgress(Callback):
+    """Hydra callback: a bar over the jobs of a multirun (``hydra.callbacks.progress``).
+
+    Jobs that run in the launching process (basic launcher) update it; with a launcher whose
+    jobs run elsewhere it shows the launch only.
+    """
+
+    def __init__(self, total: int, mode: str = "auto"):
+        self.total, self.mode, self.bar = total, mode, None
+
+    def on_multirun_start(self, config, **kwargs) -> None:
+        self.bar = progress(self.total, "runs", self.mode)
+        self.bar.unit = "run"
+
+    def on_job_end(self, config, job_return, **kwargs) -> None:
+        if self.bar is not None:
+            self.bar.update()
+
+    def on_multirun_end(self, config, **kwargs) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -126,3 +126,13 @@ class Config:
 def register() -> None:
     """Put the schemas in Hydra's ConfigStore (idempotent)."""
     ConfigStore.instance().store(name="base_config", node=Config)
+
+
+@dataclass
+class ReproduceConfig:
+    """conf/reproduce.yaml: what ``flexilc reproduce`` compares and how it judges."""
+    families: Dict[str, List[str]] = field(default_factory=dict)
+    scenarios: List[str] = field(default_factory=list)
+    shown_trials: List[int] = field(default_factory=lambda: [1, 2, 5, 10, 20, 30])
+    threshold_rad: float = 0.08
+    tail_window_s: List[float] = field(default_factory=lambda: [2.5, 3.0])

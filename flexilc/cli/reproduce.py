@@ -1,0 +1,70 @@
+"""``flexilc reproduce`` and ``flexilc figures``: the paper's section 6 from presets to report."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+from flexilc.cli.hydra_entry import run_hydra
+from flexilc.config.compose import CONFIG_DIR
+from flexilc.config.schema import ReproduceConfig
+from flexilc.errors import ConfigError
+from flexilc.io.runs import find_runs
+from flexilc.plots.trials import render_all
+from flexilc.report import write_report
+
+PRESET_PREFIX = "sec6_"
+
+
+def load_reproduce_config() -> ReproduceConfig:
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(ReproduceConfig),
+                                 OmegaConf.load(Path(CONFIG_DIR) / "reproduce.yaml"))
+    except Exception as exc:  # a typo in reproduce.yaml
+        raise ConfigError(f"conf/reproduce.yaml: {' '.join(str(exc).split())}") from exc
+    return OmegaConf.to_object(merged)
+
+
+def section6_presets(spec: ReproduceConfig) -> list[str]:
+    """Names of the experiment presets of section 6 that cover the configured families and scenarios."""
+    learners = {m for members in spec.families.values() for m in members}
+    names = sorted(p.stem for p in (Path(CONFIG_DIR) / "experiment").glob(f"{PRESET_PREFIX}*.yaml"))
+    chosen = [n for n in names if any(n.endswith(f"_{s}_{m}") for s in spec.scenarios for m in learners)]
+    if not chosen:
+        raise ConfigError(f"no {PRESET_PREFIX}* preset in experiments/ matches conf/reproduce.yaml")
+    return chosen
+
+
+def figures(run_dir: Path, out_dir: Path | None = None) -> tuple[Path, list[str]]:
+    """Render the comparison figures of every saved run under ``run_dir`` (no simulation)."""
+    spec = load_reproduce_config()
+    runs = find_runs(run_dir)
+    out = Path(out_dir) if out_dir else Path(run_dir) / "figures"
+    return out, render_all(runs, spec.families, list(spec.shown_trials), out)
+
+
+def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
+    """Run every section 6 preset as one Hydra multirun, then figures and report.md."""
+    started = time.perf_counter()
+    spec = load_reproduce_config()
+    presets = section6_presets(spec)
+    runs_dir = out_dir / "runs"
+    run_hydra(_run_task(), ["-m", f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
+                            "hydra.sweep.subdir=${hydra.job.num}_${learner.name}_${scenario.name}",
+                            "+hydra.callbacks.progress._target_=flexilc.cli.progress.RunProgress",
+                            f"+hydra.callbacks.progress.total={len(presets)}", "hydra/hydra_logging=disabled",
+                            "hydra/job_logging=disabled", *extra])
+    runs = find_runs(runs_dir)
+    fig_dir = out_dir / "figures"
+    files = render_all(runs, spec.families, list(spec.shown_trials), fig_dir)
+    wall = time.perf_counter() - started
+    path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
+                                files, wall_s=wall)
+    return path, claims, wall
+
+
+def _run_task():
+    from flexilc.cli.run_job import run_task
+    return run_task

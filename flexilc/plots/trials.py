@@ -1,0 +1,78 @@
+"""The paper's comparison figures from saved runs: e_q(t) for selected trials (Figs 3–8),
+and error against trial number for both orders on one axis."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+
+from flexilc.io.runs import SavedRun
+from flexilc.plots.common import STYLE, save
+
+
+def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, stem: str) -> list[str]:
+    """Rows: joints; columns: runs (e.g. first and third order). Shared y-scale per row."""
+    n_joints = int(runs[0].summary.joint.max())
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(n_joints, len(runs), figsize=(4.2 * len(runs), 2.6 * n_joints),
+                                 sharex=True, sharey="row", squeeze=False)
+        cmap = plt.get_cmap("viridis")
+        for c, run in enumerate(runs):
+            df = run.errors
+            shown = [k for k in trials if k <= df.trial.max()]
+            for r in range(n_joints):
+                ax = axes[r, c]
+                for idx, k in enumerate(shown):
+                    sel = df[(df.trial == k) & (df.joint == r + 1)]
+                    ax.plot(sel.t, sel.e_q, lw=1, color=cmap(idx / max(1, len(shown) - 1)), label=f"trial {k}")
+                ax.axhline(0, color="k", lw=0.5)
+                if r == 0:
+                    ax.set_title(f"{run.learner} — {run.scenario}")
+                if c == 0:
+                    ax.set_ylabel(f"e_q{r + 1} = q{r + 1},d − q{r + 1} (rad)")
+                if r == n_joints - 1:
+                    ax.set_xlabel("time t (s)")
+        axes[0, -1].legend(loc="best", ncol=2)
+        return save(fig, out_dir, stem)
+
+
+def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
+    """max|e_q| and RMS e_q against trial, log scale, every run (and joint) on one axis."""
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharex=True)
+        styles = ["-", "--", ":", "-."]
+        for i, run in enumerate(runs):
+            s = run.summary
+            color = f"C{i}"
+            for j, joint in enumerate(sorted(s.joint.unique())):
+                sj = s[s.joint == joint].sort_values("trial")
+                axes[0].semilogy(sj.trial, sj.max_abs_e_q, styles[j % 4], color=color, marker="o", ms=2.5,
+                                 label=f"{run.learner}, joint {joint}")
+                axes[1].semilogy(sj.trial, sj.rms_e_q, styles[j % 4], color=color, marker="o", ms=2.5)
+        axes[0].set_ylabel("max over t of |e_q| (rad)")
+        axes[1].set_ylabel("RMS over t of e_q (rad)")
+        for ax in axes:
+            ax.set_xlabel("trial k")
+        fig.suptitle(f"convergence — {runs[0].scenario}")
+        axes[0].legend(loc="best")
+        return save(fig, out_dir, stem)
+
+
+def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path) -> list[str]:
+    """Per scenario and family (learners compared on one figure): both figures. Learners in no
+    family get figures of their own. Returns the written file names."""
+    files = []
+    by_scenario: dict[str, dict[str, SavedRun]] = {}
+    for run in runs:
+        by_scenario.setdefault(run.scenario, {})[run.learner] = run
+    for scenario, learners in sorted(by_scenario.items()):
+        groups = {name: [learners[m] for m in members if m in learners] for name, members in families.items()}
+        grouped = {m for g in groups.values() for m in (r.learner for r in g)}
+        groups.update({name: [run] for name, run in learners.items() if name not in grouped})
+        for name, group in groups.items():
+            if not group:
+                continue
+            files += error_time_figure(group, trials, out_dir, f"errors_{scenario}_{name}")
+            files += convergence_figure(group, out_dir, f"convergence_{scenario}_{name}")
+    return [f for f in files if f.endswith(".png")] + [f for f in files if f.endswith(".pdf")]

@@ -1,0 +1,155 @@
+"""The claims of the paper's section 6, measured on saved runs, as a Markdown report.
+
+Every number comes from the runs' Parquet files (and, for eq. 8, from the learner gains in
+each run's saved config); nothing here simulates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from flexilc.analysis.eq8 import eq8_sums
+from flexilc.config.build import build_run
+from flexilc.io.runs import SavedRun
+
+HOLDS, FAILS, CONDITIONAL = "holds", "does not hold", "holds only under stated conditions"
+
+
+@dataclass
+class Claim:
+    claim: str
+    measured: str
+    verdict: str
+
+
+def max_err(run: SavedRun) -> np.ndarray:
+    """max over joints of max_t |e_q| per trial, rad, shape (K,)."""
+    return run.summary.groupby("trial").max_abs_e_q.max().sort_index().to_numpy()
+
+
+def trials_to(run: SavedRun, threshold: float) -> int | None:
+    """First trial whose max|e_q| (worst joint) is ≤ threshold, or None."""
+    hit = np.nonzero(max_err(run) <= threshold)[0]
+    return int(hit[0]) + 1 if len(hit) else None
+
+
+def _fmt_k(k: int | None, K: int) -> str:
+    return f"{k}" if k is not None else f"not in {K}"
+
+
+def _at(run: SavedRun, ks=(1, 10, 30)) -> str:
+    e = max_err(run)
+    return ", ".join(f"k={k}: {e[k - 1]:.4f}" for k in ks if k <= len(e))
+
+
+def where_error_sits(run: SavedRun, window: tuple[float, float]) -> str:
+    """Time of the largest |e_q| of the last trial and the share of its squared error in ``window``."""
+    df = run.errors
+    last = df[df.trial == df.trial.max()]
+    parts = []
+    for joint, g in last.groupby("joint"):
+        t_max = float(g.t.iloc[int(np.argmax(np.abs(g.e_q.to_numpy())))])
+        sq = g.e_q.to_numpy() ** 2
+        share = sq[(g.t >= window[0]).to_numpy() & (g.t <= window[1]).to_numpy()].sum() / sq.sum()
+        parts.append(f"joint {joint}: peak at t = {t_max:.2f} s, {100 * share:.0f} % of Σe² in "
+                     f"[{window[0]:g}, {window[1]:g}] s")
+    return "; ".join(parts)
+
+
+def family_claims(family: str, runs: dict[tuple[str, str], SavedRun], pair: list[str], threshold: float) -> list[Claim]:
+    first, third = pair
+    get = lambda learner, scenario: runs.get((learner, scenario))  # noqa: E731
+    claims = []
+    # 6.1: smaller tracking error with the third-order law
+    f, t = get(first, "nominal"), get(third, "nominal")
+    if f and t:
+        ef, et = max_err(f), max_err(t)
+        K = min(len(ef), len(et))
+        smaller = et[K - 1] < ef[K - 1]
+        converging = ef[K - 1] < ef[0] and et[K - 1] < et[0]
+        verdict = (HOLDS if smaller and converging else
+                   CONDITIONAL if smaller else FAILS)
+        same = abs(et[K - 1] - ef[K - 1]) <= 1e-3 * ef[K - 1]
+        note = ("" if not converging else
+                "; both end at the same error: the fixed point of eq. 7 depends only on ΣA_i, ΣB_i and Q, "
+                "which the two orders share" if same else "")
+        claims.append(Claim(f"[{family}] 6.1 smaller tracking error with the third-order law",
+                            f"max|e_q| (rad), {first}: {_at(f)}; {third}: {_at(t)}"
+                            + ("" if converging else "; the error grows with the trials") + note, verdict))
+    # 6.2: recovery from the initial-state error in 10 iterations against 14
+    f, t = get(first, "initial_error"), get(third, "initial_error")
+    fn, tn = get(first, "nominal"), get(third, "nominal")
+    if f and t:
+        kf, kt = trials_to(f, threshold), trials_to(t, threshold)
+        K = len(max_err(f))
+        effect = ""
+        if fn and tn:
+            d = max(np.abs(max_err(f) - max_err(fn)).max(), np.abs(max_err(t) - max_err(tn)).max())
+            effect = f"; largest change of max|e_q| caused by δ = 0.002 rad: {d:.2g} rad"
+        if kf is None and kt is None:
+            verdict = FAILS
+        elif kt is not None and (kf is None or kt < kf):
+            verdict = HOLDS if (kt <= 10 and (kf is None or kf >= 14)) else CONDITIONAL
+        else:
+            verdict = FAILS
+        claims.append(Claim(f"[{family}] 6.2 recovery from the initial error in 10 iterations (third) against 14 (first)",
+                            f"trials to max|e_q| ≤ {threshold:g} rad: {first} {_fmt_k(kf, K)}, "
+                            f"{third} {_fmt_k(kt, K)}{effect}", verdict))
+    # 6.3: robust to disturbance (m2 +20 %), noise and initial error; third order faster
+    f, t = get(first, "disturbance"), get(third, "disturbance")
+    if f and t and fn and tn:
+        ratios = [max_err(r)[-1] / max_err(n)[-1] for r, n in ((f, fn), (t, tn))]
+        converging = all(max_err(r)[-1] < max_err(r)[0] for r in (f, t))
+        kf, kt = trials_to(f, threshold), trials_to(t, threshold)
+        K = len(max_err(f))
+        robust = converging and max(ratios) < 1.1
+        verdict = HOLDS if robust and kt is not None and (kf is None or kt < kf) else CONDITIONAL if robust else FAILS
+        claims.append(Claim(f"[{family}] 6.3 robust to m2 +20 %, noise and initial error; third order faster",
+                            f"last-trial max|e_q| disturbance / nominal: {first} {ratios[0]:.3f}, {third} {ratios[1]:.3f}; "
+                            f"trials to ≤ {threshold:g} rad: {first} {_fmt_k(kf, K)}, {third} {_fmt_k(kt, K)}"
+                            + ("" if converging else "; the error grows with the trials"), verdict))
+    return claims
+
+
+def eq8_claim(runs: list[SavedRun], learners: list[str]) -> Claim:
+    parts, holds = [], []
+    seen = set()
+    for run in runs:
+        if run.learner in learners and run.learner not in seen:
+            seen.add(run.learner)
+            setup = build_run(run.config())
+            s = eq8_sums(setup.nominal, setup.learner)
+            holds.append(s["holds"])
+            parts.append(f"{run.learner}: S = {s['value']:.3g} (rotor-acceleration channel {s['rotor_channel_value']:.3g})")
+    return Claim("eq. 8 satisfied by the chosen gains (S1 + S2 + S3 < 1, learner's error channel)",
+                 "; ".join(parts), HOLDS if holds and all(holds) else FAILS)
+
+
+def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[str]], threshold: float,
+                 window: tuple[float, float], figures: list[str], wall_s: float | None = None) -> tuple[Path, list[Claim]]:
+    """Write report.md into ``out_dir``; return its path and the claims."""
+    index = {(r.learner, r.scenario): r for r in runs}
+    claims = []
+    for family, pair in families.items():
+        claims += family_claims(family, index, pair, threshold)
+    claims.append(eq8_claim(runs, families.get("paper", [])))
+    lines = ["# flexilc reproduce: the paper's section 6", ""]
+    if wall_s is not None:
+        lines += [f"Wall time: {wall_s:.1f} s for {len(runs)} runs, figures and this report.", ""]
+    lines += ["| claim of the paper | measured in this run | verdict |", "| --- | --- | --- |"]
+    lines += [f"| {c.claim} | {c.measured} | **{c.verdict}** |" for c in claims]
+    lines += ["", "## Where the remaining error sits (last trial)", ""]
+    for r in runs:
+        lines.append(f"- `{r.learner}` / `{r.scenario}`: {where_error_sits(r, window)}")
+    lines += ["", "## Figures", ""]
+    for f in figures:
+        if f.endswith(".png"):
+            lines.append(f"- [{f}](figures/{f}) ([pdf](figures/{f[:-4]}.pdf))")
+    lines += ["", "## Runs", ""]
+    lines += [f"- `{r.learner}` / `{r.scenario}`: `{r.path}` ({r.info['status']})" for r in runs]
+    path = Path(out_dir) / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path, claims
