@@ -50,7 +50,7 @@ def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
         dll, why = _compile_c(Path(tmp))
         c_call = None
         if dll is not None and n == 2:
-            _, p, fb, ref_p = loop._packed
+            p, fb, ref_p = loop._packed
             X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
             arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (p, fb, ref_p, x0, v)]
             ptrs = [a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for a in (*arrays, X, DDQ, U)]

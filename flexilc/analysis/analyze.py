@@ -47,10 +47,13 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
     if bound < 1.0:
         what = "‖M‖₂" if order == 1 else "the worst one-trial ratio of predicted error norms"
         return "converges monotonically", f"ρ = {rho:.4g} < 1 and {what} = {bound:.4g} < 1"
-    growth = float(np.max(predicted_norms) / predicted_norms[0])
-    return ("converges asymptotically with transient growth",
-            f"ρ = {rho:.4g} < 1 but the monotonic bound is {bound:.4g} ≥ 1 "
-            f"(predicted error norm peaks at {growth:.3g}× its first value)")
+    if order == 1:
+        why = f"‖M‖₂ = {bound:.4g} ≥ 1, so some input errors grow before they decay"
+    else:
+        k = int(np.argmax(predicted_norms[1:] / predicted_norms[:-1])) + 1
+        why = (f"the predicted error norm grows from trial {k} to {k + 1} by {100 * (bound - 1):.3g} % "
+               f"(worst one-trial ratio {bound:.4g} ≥ 1)")
+    return "converges asymptotically with transient growth", f"ρ = {rho:.4g} < 1 but {why}"
 
 
 def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,

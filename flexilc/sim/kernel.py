@@ -5,8 +5,12 @@ the feedback law and the reference are evaluated at every stage time, and the me
 signals at sample j are the state x(t_j) and the link acceleration given by the model at
 x(t_j) and v(t_j), which is also the first RK4 stage.
 
-The plant enters as a compiled ``accel(p, x, u, ddq, ddth)`` function (for instance
-:func:`flexilc.plant.two_link.accel`); a new elastic-joint plant only provides its own.
+The plant enters as ``plant_accel(p, x, u, ddq, ddth)``, bound at compile time to the
+two-link arm's :func:`flexilc.plant.two_link.accel`. Measured alternatives, and why not:
+a compiled function passed as an argument is recompiled (and re-cached) in every process,
+about 2 s per start; a runtime branch on a plant code stops LLVM from inlining the plant
+and made a trial 2.2× slower than the C twin instead of about 1.05×. A second plant is the
+time to turn this module into a small factory with an on-disk cache per plant.
 """
 
 from __future__ import annotations
@@ -14,18 +18,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from flexilc.plant.two_link import accel as plant_accel
 from flexilc.reference import evaluate as reference_at
 
 
+
 @njit(cache=True, inline="always", error_model="numpy")
-def _closed_loop(accel, p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
+def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
     """dx/dt of the closed loop at (t, x) with the held learning input v[j]; also writes u."""
     n = v.shape[1]
     reference_at(ref_p, t, qd, dqd, ddqd)
     for i in range(n):
         u[i] = (fb[0, i] * (qd[i] - x[i]) + fb[1, i] * (qd[i] - x[2 * n + i]) + fb[2, i] * dqd[i]
                 - fb[3, i] * x[n + i] - fb[4, i] * x[3 * n + i] + v[j, i])
-    accel(p, x, u, ddq, ddth)
+    plant_accel(p, x, u, ddq, ddth)
     for i in range(n):
         dx[i] = x[n + i]
         dx[n + i] = ddq[i]
@@ -34,13 +40,11 @@ def _closed_loop(accel, p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddq
 
 
 @njit(cache=True, error_model="numpy")
-def rk4_trial(accel, p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
+def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
     """Simulate one trial; fill X (N, 4n), DDQ (N, n), U (N, n) in place.
 
     Parameters
     ----------
-    accel : compiled function
-        Plant accelerations, see module docstring.
     p : ndarray
         Packed plant parameters.
     fb : ndarray, shape (5, n)
@@ -80,7 +84,7 @@ def rk4_trial(accel, p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
         t = j * dt
         for m in range(nx):
             X[j, m] = x[m]
-        _closed_loop(accel, p, fb, ref_p, t, x, v, j, k1, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t, x, v, j, k1, u, ddq, ddth, qd, dqd, ddqd)
         bad = False
         for i in range(n):
             DDQ[j, i] = ddq[i]
@@ -96,13 +100,13 @@ def rk4_trial(accel, p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
             break
         for m in range(nx):
             xs[m] = x[m] + h2 * k1[m]
-        _closed_loop(accel, p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             xs[m] = x[m] + h2 * k2[m]
-        _closed_loop(accel, p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             xs[m] = x[m] + dt * k3[m]
-        _closed_loop(accel, p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             x[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
     return -1

@@ -14,7 +14,7 @@ from flexilc.reference import CosineReference
 from flexilc.sim.grid import TimeGrid
 from flexilc.sim.kernel import rk4_trial
 
-#: Compiled acceleration function of each plant class.
+#: Compiled accelerations of each plant class; the RK4 kernel is compiled for the two-link arm.
 ACCEL = {TwoLinkElastic: two_link_accel}
 
 
@@ -79,7 +79,7 @@ class ClosedLoop:
         if type(self.plant) not in ACCEL:
             raise ConfigError(f"no compiled kernel registered for plant {type(self.plant).__name__}")
         object.__setattr__(self, "_packed", (
-            ACCEL[type(self.plant)], self.plant.kernel_params(),
+            self.plant.kernel_params(),
             np.ascontiguousarray(self.feedback.gains, dtype=np.float64), self.reference.kernel_params()))
 
     @property
@@ -99,7 +99,7 @@ class ClosedLoop:
         if v.shape != (N, n):
             raise ValueError(f"v must have shape {(N, n)}, got {v.shape}")
         X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
-        accel, p, fb, ref_p = self._packed
-        bad = rk4_trial(accel, p, fb, ref_p, np.asarray(x0, dtype=np.float64), v, self.grid.dt,
+        p, fb, ref_p = self._packed
+        bad = rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), v, self.grid.dt,
                         float(self.q_bound), X, DDQ, U)
         return TrialResult(x=X, ddq=DDQ, u=U, bad_sample=int(bad))
