@@ -16,7 +16,7 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
     n_joints = int(runs[0].summary.joint.max())
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(n_joints, len(runs), figsize=(4.2 * len(runs), 2.6 * n_joints),
-                                 sharex=True, sharey="row", squeeze=False)
+                                 sharex=True, sharey="row", squeeze=False, layout="constrained")
         cmap = plt.get_cmap("viridis")
         for c, run in enumerate(runs):
             df = run.errors
@@ -40,7 +40,7 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
 def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
     """max|e_q| and RMS e_q against trial, log scale, every run (and joint) on one axis."""
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharex=True)
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharex=True, layout="constrained")
         styles = ["-", "--", ":", "-."]
         for i, run in enumerate(runs):
             s = run.summary
