@@ -20,7 +20,7 @@ def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref: tuple) -
 
 
 def run_trials(loop: ClosedLoop, learner: HigherOrderILC, scenario: Scenario, trials: int, seed: int,
-               on_trial: Callable[[int, History | None], None] | None = None) -> History:
+               on_trial: Callable[[int], None] | None = None) -> History:
     """Run ``trials`` learning trials on the (true) closed loop.
 
     Parameters
@@ -63,7 +63,8 @@ def run_trials(loop: ClosedLoop, learner: HigherOrderILC, scenario: Scenario, tr
             status = dict(status="diverged", diverged_trial=k, diverged_t=float(grid.t[j]), diverged_reason=reason)
             break
         e = trial_errors(loop, result.x, result.ddq, ref)
-        xs.append(result.x), ddqs.append(result.ddq), us.append(result.u), vs.append(v), es.append(e)
+        for store, value in ((xs, result.x), (ddqs, result.ddq), (us, result.u), (vs, v), (es, e)):
+            store.append(value)
         measured.insert(0, scenario.measure(e, rng))
         if on_trial is not None:
             on_trial(k)

@@ -92,7 +92,7 @@ def predict_errors(learner: HigherOrderILC, model: LiftedModel, eps_1: np.ndarra
     N, n = eps_1.shape
     vs, epss, max_abs, norm_q, norm_eps = [], [], [], [], []
     v = np.zeros((N, n))
-    for k in range(trials):
+    for _ in range(trials):
         eps = eps_1 - (model.H @ v.ravel()).reshape(N, n)
         e_q = e_q_1 - (model.G_q @ v.ravel()).reshape(N, n)
         max_abs.append(np.abs(e_q).max(axis=0))

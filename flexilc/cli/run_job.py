@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import logging
 import sys
 import time
 import warnings
@@ -10,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from flexilc.cli.progress import progress
 from flexilc.config.build import build_run
@@ -18,9 +17,8 @@ from flexilc.driver import run_trials
 from flexilc.errors import ConfigError, DivergenceError
 from flexilc.history import History
 from flexilc.io.parquet import write_history
+from flexilc.io.rerun_log import write_recording
 from flexilc.io.runinfo import write_run_info
-
-log = logging.getLogger("flexilc")
 
 
 def execute(cfg: DictConfig, out_dir: Path) -> tuple[History, dict]:
@@ -45,7 +43,6 @@ def execute(cfg: DictConfig, out_dir: Path) -> tuple[History, dict]:
                                  on_trial=lambda k: bar.update())
         files = write_history(out_dir, history, setup.keys)
         if cfg.output.rerun:
-            from flexilc.io.rerun_log import write_recording
             files.append(write_recording(out_dir, history, setup.keys).name)
         info.update(status=history.status, trials_completed=history.n_trials, files=files,
                     diverged_trial=history.diverged_trial, diverged_t=history.diverged_t,

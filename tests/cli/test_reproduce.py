@@ -1,7 +1,6 @@
 """`flexilc reproduce`, `flexilc figures` and `flexilc view` through the console script."""
 
 import subprocess
-from pathlib import Path
 
 import pytest
 

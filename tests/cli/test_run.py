@@ -2,7 +2,6 @@
 
 import json
 import subprocess
-from pathlib import Path
 
 import pandas as pd
 import pytest
@@ -97,3 +96,12 @@ def test_bench_prints_one_json_object():
     assert data["trial_ms"] > 0 and data["samples"] == 3001
     if data["c_trial_ms"] is not None:
         assert data["c_max_abs_diff"] < 1e-9 and data["ratio_to_c"] > 0
+
+
+def test_eq9_violation_is_a_warning_in_stderr_and_run_json(tmp_path):
+    out = tmp_path / "eq9"
+    res = flexilc("run", "learner=first_order", "learner.A=[0.95]", "trials=2", "output.rerun=false",
+                  f"hydra.run.dir={out}")
+    assert res.returncode == 0, res.stderr
+    assert "eq. 9 does not hold" in res.stderr
+    assert "eq. 9" in json.loads((out / "run.json").read_text())["warnings"][0]

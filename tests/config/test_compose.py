@@ -41,3 +41,9 @@ def test_schema_rejects_typos_and_wrong_types(override, named):
     with pytest.raises(Exception) as info:
         setup_for(override)
     assert named in one_line(info.value)
+
+
+def test_eq9_is_checked_when_a_learner_is_built():
+    from flexilc.config.build import Eq9Warning
+    with pytest.warns(Eq9Warning, match="eq. 9 does not hold"):
+        setup_for("learner=first_order", "learner.A=[0.9]")

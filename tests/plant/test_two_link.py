@@ -39,7 +39,7 @@ def test_compiled_accel_satisfies_the_equations_of_motion(rng):
         u = rng.uniform(-50, 50, 2)
         ddq, ddth = np.empty(2), np.empty(2)
         accel(p, x, u, ddq, ddth)
-        q, dq, th, dth = x[:2], x[2:4], x[4:6], x[6:]
+        q, dq, th = x[:2], x[2:4], x[4:6]
         K, J = np.array(plant.K), np.array(plant.J)
         links = plant.mass_matrix(q) @ ddq + plant.coriolis(q, dq) + plant.gravity(q) + K * (q - th)
         motors = J * ddth - K * (q - th)

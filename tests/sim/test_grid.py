@@ -1,4 +1,3 @@
-import numpy as np
 import pytest
 
 from flexilc.errors import ConfigError
