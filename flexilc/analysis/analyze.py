@@ -8,6 +8,7 @@ norms that 30 (``trials``) nonlinear trials give, into one verdict.
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -57,8 +58,11 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
 
 
 def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
-            configurations: dict[str, np.ndarray] | None = None, progress=None) -> dict:
-    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures."""
+            configurations: dict[str, np.ndarray] | None = None,
+            on_sample: Callable[[int], None] | None = None) -> dict:
+    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures.
+
+    ``on_sample(j)`` is called as the lifted Jacobian finishes input sample j (progress)."""
     loop, learner = setup.nominal, setup.learner
     timings = {}
     t0 = time.perf_counter()
@@ -68,10 +72,8 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
     N, n = loop.grid.n_samples, loop.n_joints
     x0, v0 = loop.initial_state(), np.zeros((N, n))
     t1 = time.perf_counter()
-    model = lifted_model(loop, learner, x0, v0)
+    model = lifted_model(loop, learner, x0, v0, on_sample=on_sample)
     timings["lifted_jacobian_s"] = time.perf_counter() - t1
-    if progress:
-        progress("lifted Jacobian")
     maps = OneTrialMaps(learner, model)
     t1 = time.perf_counter()
     rho = spectral_radius(maps)
@@ -94,8 +96,6 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
         bound = float(ratios.max())
         bound_method = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ predicted by the lifted model "
                         "(the one-step norm of a block companion is ≥ 1 for any p > 1)")
-    if progress:
-        progress("lifted bounds")
 
     if omega is None:
         omega = np.geomspace(0.05, np.pi / loop.grid.dt, 600)

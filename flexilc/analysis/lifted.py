@@ -16,6 +16,7 @@ the full coupling between joints. The law of eq. 7 then acts on the input error
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -52,7 +53,7 @@ class LiftedModel:
 
 
 def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: np.ndarray,
-                 h: float = 1e-2) -> LiftedModel:
+                 h: float = 1e-2, on_sample: Callable[[int], None] | None = None) -> LiftedModel:
     """Central-difference lifted Jacobians of q and of the learner's channel ε around (x0, v).
 
     Parameters
@@ -67,6 +68,8 @@ def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: n
         Learning input of the trajectory, N·m.
     h : float
         Perturbation of one input sample, N·m.
+    on_sample : callable, optional
+        Called with j after the columns of input sample j are done (progress).
     """
     N, n = v.shape
     w_q, w_dq, w_ddq = learner.error.weights
@@ -86,6 +89,8 @@ def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: n
             Gq_t[j * n + i] = dq.ravel()
             # ε = w·(desired − measured): its sensitivity is minus the signals' sensitivity
             H_t[j * n + i] = shift_lead(w_q * dq + w_dq * ddq_rate + w_ddq * dddq, learner.lead).ravel()
+        if on_sample is not None:
+            on_sample(j)
     return LiftedModel(G_q=Gq_t.T, H=H_t.T, n=n)
 
 

@@ -11,6 +11,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from flexilc.analysis.analyze import analyze
+from flexilc.cli.progress import progress
 from flexilc.config.build import build_run
 
 ANALYSIS_FILE = "analysis.json"
@@ -39,7 +40,8 @@ def analyze_task(cfg: DictConfig) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         setup = build_run(cfg)
-    result = analyze(setup, trials=setup.trials)
+    with progress(setup.nominal.grid.n_samples, "lifted Jacobian", cfg.output.progress, unit="sample") as bar:
+        result = analyze(setup, trials=setup.trials, on_sample=lambda j: bar.update())
     files = frequency_map_figure(result, out_dir) + predicted_vs_simulated_figure(result, out_dir)
     payload = _jsonable({**result, "figures": files})
     (out_dir / ANALYSIS_FILE).write_text(json.dumps(payload, indent=2) + "\n")

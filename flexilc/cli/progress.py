@@ -10,12 +10,12 @@ from tqdm import tqdm
 from flexilc.errors import ConfigError
 
 
-def progress(total: int, desc: str, mode: str = "auto") -> tqdm:
+def progress(total: int, desc: str, mode: str = "auto", unit: str = "trial") -> tqdm:
     """A tqdm bar on stderr; ``mode`` is ``auto`` (only on a terminal), ``always`` or ``never``."""
     if mode not in ("auto", "always", "never"):
         raise ConfigError(f"output.progress must be auto, always or never, got {mode!r}")
     disable = mode == "never" or (mode == "auto" and not sys.stderr.isatty())
-    return tqdm(total=total, desc=desc, unit="trial", disable=disable, leave=False, file=sys.stderr)
+    return tqdm(total=total, desc=desc, unit=unit, disable=disable, leave=False, file=sys.stderr)
 
 
 class RunProgress(Callback):
@@ -29,8 +29,7 @@ class RunProgress(Callback):
         self.total, self.mode, self.bar = total, mode, None
 
     def on_multirun_start(self, config, **kwargs) -> None:
-        self.bar = progress(self.total, "runs", self.mode)
-        self.bar.unit = "run"
+        self.bar = progress(self.total, "runs", self.mode, unit="run")
 
     def on_job_end(self, config, job_return, **kwargs) -> None:
         if self.bar is not None:

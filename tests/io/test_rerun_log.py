@@ -53,3 +53,17 @@ def test_rrd_series_equal_the_parquet_values(tmp_path):
     np.testing.assert_array_equal(max_abs, summary.to_numpy())
     res = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
+
+
+def test_default_blueprint_opens_on_the_error_plots(tmp_path):
+    s = setup_for()
+    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 2, 0), s.keys)
+    reader = RrdReader(path)
+    assert len(reader.blueprints()) == 1
+    values = []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        for name in ("ViewContents:query", "ViewBlueprint:space_origin"):
+            if name in rb.schema.names:
+                values += [v for row in rb.column(name).to_pylist() for v in row]
+    assert "$origin/*/e_q" in values and "/trials" in values and "/metrics/max_abs_e_q" in values
