@@ -15,6 +15,8 @@ import time
 from pathlib import Path
 
 import typer
+from hydra.errors import HydraException
+from omegaconf.errors import OmegaConfBaseException
 
 from flexilc.cli.hydra_entry import EXIT_USAGE, one_line, run_hydra
 from flexilc.errors import ConfigError
@@ -38,10 +40,7 @@ def analyze(ctx: typer.Context) -> None:
     """Will this learner converge on this plant, and why: eq. 8, the lifted trial map, the
     frequency map and a verdict. Takes the same overrides as `run`; writes analysis.json."""
     from flexilc.cli.analyze_job import analyze_task
-    args = list(ctx.args)
-    if not any(a.startswith("hydra.run.dir=") for a in args):
-        args.append("hydra.run.dir=outputs/analysis/${now:%Y-%m-%d_%H-%M-%S}_${learner.name}")
-    run_hydra(analyze_task, args)
+    run_hydra(analyze_task, list(ctx.args), config_name="analyze")
 
 
 @app.command()
@@ -53,7 +52,7 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     from flexilc.config.compose import compose_config
     try:
         setup = build_run(compose_config(["learner=first_order", *(overrides or [])]))
-    except Exception as exc:  # composition and value errors alike are user input here
+    except (ConfigError, HydraException, OmegaConfBaseException) as exc:
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
     print(json.dumps(run_bench(setup.nominal, repeats=repeats)))

@@ -48,10 +48,12 @@ class _DropLine:
         return getattr(self._stream, name)
 
 
-def run_hydra(task: Callable[[DictConfig], object], args: list[str], prog: str = "flexilc") -> None:
-    """Call ``task`` through ``@hydra.main`` with ``args`` as Hydra's command line."""
+def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name: str = CONFIG_NAME,
+              prog: str = "flexilc") -> None:
+    """Call ``task`` through ``@hydra.main`` with ``args`` as Hydra's command line and
+    ``config_name`` (a file in conf/) as the primary config."""
     register()
-    main = hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=CONFIG_NAME)(task)
+    main = hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=config_name)(task)
     argv, stderr, full_error = sys.argv, sys.stderr, os.environ.get("HYDRA_FULL_ERROR")
     sys.argv = [prog, *args]
     if not {"-m", "--multirun"} & set(args):
