@@ -1,0 +1,15 @@
+import numpy as np
+
+from flexilc.history import History
+
+
+def test_metrics_per_trial_and_joint():
+    K, N, n = 2, 4, 2
+    errors = np.zeros((K, 3, N, n))
+    errors[0, 0, :, 0] = [0, -3, 1, 0]     # trial 1, e_q, joint 1
+    errors[1, 0, :, 1] = [2, 2, 2, 2]      # trial 2, e_q, joint 2
+    h = History(t=np.arange(N) * 0.1, x=np.zeros((K, N, 4 * n)), ddq=np.zeros((K, N, n)), u=np.zeros((K, N, n)),
+                v=np.zeros((K, N, n)), errors=errors, reference=np.zeros((3, N, n)))
+    np.testing.assert_array_equal(h.max_abs("e_q"), [[3, 0], [0, 2]])
+    np.testing.assert_allclose(h.rms("e_q"), [[np.sqrt(10 / 4), 0], [0, 2]])
+    assert h.n_trials == 2 and h.n_joints == 2
