@@ -128,6 +128,11 @@ def eq8_claim(runs: list[SavedRun], learners: list[str]) -> Claim:
                  "; ".join(parts), HOLDS if holds and all(holds) else FAILS)
 
 
+def _cell(text: str) -> str:
+    """Text safe inside a Markdown table cell."""
+    return text.replace("|", "\\|")
+
+
 def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[str]], threshold: float,
                  window: tuple[float, float], figures: list[str], wall_s: float | None = None) -> tuple[Path, list[Claim]]:
     """Write report.md into ``out_dir``; return its path and the claims."""
@@ -140,7 +145,7 @@ def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[s
     if wall_s is not None:
         lines += [f"Wall time: {wall_s:.1f} s for {len(runs)} runs, figures and this report.", ""]
     lines += ["| claim of the paper | measured in this run | verdict |", "| --- | --- | --- |"]
-    lines += [f"| {c.claim} | {c.measured} | **{c.verdict}** |" for c in claims]
+    lines += [f"| {_cell(c.claim)} | {_cell(c.measured)} | **{c.verdict}** |" for c in claims]
     lines += ["", "## Where the remaining error sits (last trial)", ""]
     for r in runs:
         lines.append(f"- `{r.learner}` / `{r.scenario}`: {where_error_sits(r, window)}")
