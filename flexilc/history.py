@@ -59,10 +59,6 @@ class History:
     def n_joints(self) -> int:
         return self.v.shape[2]
 
-    def q(self) -> np.ndarray:
-        """Link angles, rad, shape (K, N, n)."""
-        return self.x[:, :, : self.n_joints]
-
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""
         return np.abs(self.errors[:, SIGNALS.index(signal)]).max(axis=1)

@@ -102,7 +102,7 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
     configurations = configurations or default_configurations(setup)
     freq = frequency_map(loop, learner, configurations, omega, trials)
     omega_ref = reference_energy_band(loop)
-    bands = {name: c["bands"] for name, c in freq["configurations"].items()}
+    bands = {name: c["bands"] for name, c in freq.items()}
     label, reason = verdict(rho["value"], bound, learner.order, predicted["norm_e_q"], eq8, bands, omega_ref)
     timings["total_s"] = time.perf_counter() - t0
 
@@ -118,7 +118,7 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
         "frequency_map": {
             "reference_band_rad_s": omega_ref,
             "configurations": {name: {k: v for k, v in c.items() if k != "factor"}
-                               for name, c in freq["configurations"].items()}},
+                               for name, c in freq.items()}},
         "trials": {
             "predicted_norm_e_q": predicted["norm_e_q"].tolist(),
             "simulated_norm_e_q": sim_norm.tolist(),
@@ -127,6 +127,6 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
             "simulated_status": simulated.status,
             "max_relative_gap": float(track.max()) if K else None},
         "timings_s": {k: round(v, 3) for k, v in timings.items()},
-        "_arrays": {"omega": omega, "factors": {k: c["factor"] for k, c in freq["configurations"].items()},
+        "_arrays": {"omega": omega, "factors": {k: c["factor"] for k, c in freq.items()},
                     "predicted": predicted["norm_e_q"], "simulated": sim_norm},
     }

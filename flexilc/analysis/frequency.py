@@ -83,16 +83,16 @@ def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dic
                   omega: np.ndarray, trials: int) -> dict:
     """Convergence factor per frequency at each configuration.
 
-    Returns a dict with ``omega`` (rad/s) and, per configuration name, ``factor`` (W,),
-    ``max``, ``bands`` (where ≥ 1) and ``transient_growth``.
+    Returns, per configuration name, ``q`` (rad), ``factor`` (W,), ``max``, ``omega_at_max``,
+    ``bands`` (where ≥ 1) and ``transient_growth`` (on every 8th frequency, to keep it quick).
     """
     Q = q_gain(learner, omega)
-    out = {"omega": omega, "configurations": {}}
+    out = {}
     for name, q_star in configurations.items():
         A, B = linearize(loop, q_star)
         H = channel_response(learner, link_response(A, B, omega), omega, loop.grid.dt)
         factor = convergence_factor(learner, H, Q)
-        out["configurations"][name] = {
+        out[name] = {
             "q": np.asarray(q_star).tolist(), "factor": factor, "max": float(factor.max()),
             "omega_at_max": float(omega[int(np.argmax(factor))]), "bands": unstable_bands(omega, factor),
             "transient_growth": transient_growth(learner, H[::8], Q[::8], trials)}

@@ -111,7 +111,6 @@ class OneTrialMaps:
     def __init__(self, learner: HigherOrderILC, model: LiftedModel):
         self.learner, self.model = learner, model
         self.Q = q_filter_matrix(learner, model.n_samples)
-        self.order = learner.order
 
     def _q(self, x: np.ndarray, transpose: bool = False) -> np.ndarray:
         if self.Q is None:

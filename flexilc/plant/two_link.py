@@ -24,8 +24,9 @@ from numba import njit
 
 from flexilc.errors import ConfigError
 
-#: Index of each parameter in the packed kernel vector (see :meth:`TwoLinkElastic.kernel_params`).
-P_M1, P_M2, P_L1, P_L2, P_G, P_J, P_K, P_F1, P_FM = 0, 1, 2, 3, 4, 5, 7, 9, 11
+#: Offsets of the per-joint blocks in the packed kernel vector
+#: (m1, m2, L1, L2, g, J1, J2, K1, K2, F1_1, F1_2, Fm_1, Fm_2), see :meth:`TwoLinkElastic.kernel_params`.
+P_J, P_K, P_F1, P_FM = 5, 7, 9, 11
 
 
 @dataclass(frozen=True)
