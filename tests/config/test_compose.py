@@ -47,3 +47,10 @@ def test_eq9_is_checked_when_a_learner_is_built():
     from flexilc.config.build import Eq9Warning
     with pytest.warns(Eq9Warning, match="eq. 9 does not hold"):
         setup_for("learner=first_order", "learner.A=[0.9]")
+
+
+def test_gains_may_be_per_joint():
+    law = setup_for("learner=first_order", "learner.B=[[0.5,0.25]]").learner
+    assert law.B.tolist() == [[0.5, 0.25]] and law.A.tolist() == [[1.0, 1.0]]
+    with pytest.raises(Exception, match="learner.B"):
+        setup_for("learner=first_order", "learner.B=[[0.5,0.25,1.0]]")
