@@ -61,7 +61,10 @@ def where_error_sits(run: SavedRun, window: tuple[float, float]) -> str:
 
 def family_claims(family: str, runs: dict[tuple[str, str], SavedRun], pair: list[str], threshold: float) -> list[Claim]:
     first, third = pair
-    get = lambda learner, scenario: runs.get((learner, scenario))  # noqa: E731
+
+    def get(learner: str, scenario: str) -> SavedRun | None:
+        return runs.get((learner, scenario))
+
     claims = []
     # 6.1: smaller tracking error with the third-order law
     f, t = get(first, "nominal"), get(third, "nominal")

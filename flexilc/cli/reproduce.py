@@ -8,6 +8,7 @@ from pathlib import Path
 from omegaconf import OmegaConf
 
 from flexilc.cli.hydra_entry import run_hydra
+from flexilc.cli.run_job import run_task
 from flexilc.config.compose import CONFIG_DIR
 from flexilc.config.schema import ReproduceConfig
 from flexilc.errors import ConfigError
@@ -51,7 +52,7 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
     spec = load_reproduce_config()
     presets = section6_presets(spec)
     runs_dir = out_dir / "runs"
-    run_hydra(_run_task(), ["-m", f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
+    run_hydra(run_task, ["-m", f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
                             "hydra.sweep.subdir=${hydra.job.num}_${learner.name}_${scenario.name}",
                             "+hydra.callbacks.progress._target_=flexilc.cli.progress.RunProgress",
                             f"+hydra.callbacks.progress.total={len(presets)}", "hydra/hydra_logging=disabled",
@@ -63,8 +64,3 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
     path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
                                 files, wall_s=wall)
     return path, claims, wall
-
-
-def _run_task():
-    from flexilc.cli.run_job import run_task
-    return run_task
