@@ -18,6 +18,7 @@ from flexilc.analysis.frequency import frequency_map, reference_energy_band
 from flexilc.analysis.lifted import OneTrialMaps, lifted_model
 from flexilc.config.build import RunSetup
 from flexilc.driver import run_trials, trial_errors
+from flexilc.errors import DivergenceError
 from flexilc.scenario import Scenario
 
 #: A spectral radius within this of 1 is reported as 1 (no asymptotic contraction).
@@ -71,6 +72,11 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
     # the linearisation trajectory: first trial of the nominal plant, v = 0, exact initial state
     N, n = loop.grid.n_samples, loop.n_joints
     x0, v0 = loop.initial_state(), np.zeros((N, n))
+    first = loop.simulate(x0, v0)
+    if not first.ok:
+        raise DivergenceError(1, float(loop.grid.t[first.bad_sample]),
+                              "the closed loop leaves the admissible set without learning input; "
+                              "there is no trajectory to linearise along (is the feedback stabilising?)")
     t1 = time.perf_counter()
     model = lifted_model(loop, learner, x0, v0, on_sample=on_sample)
     timings["lifted_jacobian_s"] = time.perf_counter() - t1
@@ -81,7 +87,6 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
 
     # predicted (linear, lifted) against simulated (nonlinear) error norms, nominal plant
     simulated = run_trials(loop, learner, Scenario(name="nominal"), trials, seed=0)
-    first = loop.simulate(x0, v0)
     errors_1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
     predicted = predict_errors(learner, model, learner.learning_error(errors_1), errors_1[0], trials)
     sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)

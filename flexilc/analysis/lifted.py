@@ -20,6 +20,7 @@ from typing import Callable
 
 import numpy as np
 
+from flexilc.errors import DivergenceError
 from flexilc.learners import HigherOrderILC
 from flexilc.learners.higher_order import shift_lead
 from flexilc.sim import ClosedLoop
@@ -83,6 +84,10 @@ def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: n
             v_pert[j, i] = v[j, i] - h
             minus = loop.simulate(x0, v_pert)
             v_pert[j, i] = v[j, i]
+            if not (plus.ok and minus.ok):
+                bad = plus.bad_sample if not plus.ok else minus.bad_sample
+                raise DivergenceError(1, float(loop.grid.t[bad]), f"perturbing input sample {j} by ±{h} N·m "
+                                      "left the admissible set; the trajectory is too close to the bound to linearise")
             dq = (plus.x[:, :n] - minus.x[:, :n]) / (2 * h)
             ddq_rate = (plus.x[:, n:2 * n] - minus.x[:, n:2 * n]) / (2 * h)
             dddq = (plus.ddq - minus.ddq) / (2 * h)
