@@ -34,14 +34,18 @@ def small_companion(blocks: list[np.ndarray]) -> np.ndarray:
     return C
 
 
+def recursion_blocks(learner: HigherOrderILC, H: np.ndarray, q: float = 1.0) -> list[np.ndarray]:
+    """q·(A_i − B_i H) for i = 1…p, the n × n blocks of eq. 7's recursion for a plant block H (n × n)."""
+    return [q * (np.diag(learner.A[i]) - np.diag(learner.B[i]) @ H) for i in range(learner.order)]
+
+
 def spectral_radius(maps: OneTrialMaps) -> dict:
     """ρ(𝒜) and how it was computed; see the module docstring."""
     learner = maps.learner
     if maps.is_causal():
         rho, worst_j = 0.0, 0
         for j, Hjj in enumerate(maps.diagonal_blocks()):
-            blocks = [np.diag(learner.A[i]) - np.diag(learner.B[i]) @ Hjj for i in range(learner.order)]
-            r = float(np.abs(np.linalg.eigvals(small_companion(blocks))).max())
+            r = float(np.abs(np.linalg.eigvals(small_companion(recursion_blocks(learner, Hjj)))).max())
             if r > rho:
                 rho, worst_j = r, j
         return {"value": rho, "method": "block-triangular: eigenvalues of the diagonal time blocks (exact)",

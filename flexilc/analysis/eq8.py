@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from flexilc.analysis.convergence import recursion_blocks
 from flexilc.learners import HigherOrderILC
 from flexilc.sim import ClosedLoop
 
@@ -40,6 +41,11 @@ def channel_feedthrough(learner: HigherOrderILC, DinvE: np.ndarray, n: int) -> n
     return w_dq * DinvE[:n] + w_ddq * DinvE[n:2 * n]
 
 
+def _sum_of_inf_norms(blocks: list[np.ndarray]) -> float:
+    """Σ_i ‖blocks_i‖_∞ (max absolute row sum)."""
+    return float(sum(np.abs(b).sum(axis=1).max() for b in blocks))
+
+
 def eq8_sums(loop: ClosedLoop, learner: HigherOrderILC, samples: int = 61) -> dict:
     """Worst S over the desired trajectory for the learner's channel and for the rotor channel."""
     n = loop.n_joints
@@ -49,11 +55,8 @@ def eq8_sums(loop: ClosedLoop, learner: HigherOrderILC, samples: int = 61) -> di
     for q in qd:
         DinvE = d_inv_e(loop, q)
         F = channel_feedthrough(learner, DinvE, n)
-        learner_S.append(sum(np.abs(np.diag(learner.A[i]) - np.diag(learner.B[i]) @ F).sum(axis=1).max()
-                             for i in range(learner.order)))
-        R = DinvE[3 * n:]
-        rotor_S.append(sum(np.abs(np.diag(learner.A[i]) - np.diag(learner.B[i]) @ R).sum(axis=1).max()
-                           for i in range(learner.order)))
+        learner_S.append(_sum_of_inf_norms(recursion_blocks(learner, F)))
+        rotor_S.append(_sum_of_inf_norms(recursion_blocks(learner, DinvE[3 * n:])))
     worst = int(np.argmax(learner_S))
     return {"value": float(learner_S[worst]), "holds": bool(learner_S[worst] < 1.0), "t_worst": float(t[worst]),
             "eq9_residual": learner.eq9_residual.tolist(),

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexilc.analysis.convergence import small_companion
+from flexilc.analysis.convergence import recursion_blocks, small_companion
 from flexilc.analysis.linearize import linearize, link_response
 from flexilc.learners import HigherOrderILC
 from flexilc.sim import ClosedLoop
@@ -36,8 +36,7 @@ def convergence_factor(learner: HigherOrderILC, H: np.ndarray, Q: np.ndarray) ->
     """Largest root modulus of the per-frequency recursion; H (W, n, n), Q (W,) -> (W,)."""
     out = np.empty(len(Q))
     for k in range(len(Q)):
-        blocks = [Q[k] * (np.diag(learner.A[i]) - np.diag(learner.B[i]) @ H[k]) for i in range(learner.order)]
-        out[k] = np.abs(np.linalg.eigvals(small_companion(blocks))).max()
+        out[k] = np.abs(np.linalg.eigvals(small_companion(recursion_blocks(learner, H[k], Q[k])))).max()
     return out
 
 
@@ -46,8 +45,7 @@ def transient_growth(learner: HigherOrderILC, H: np.ndarray, Q: np.ndarray, tria
     worst = 0.0
     n = H.shape[1]
     for k in range(len(Q)):
-        blocks = [Q[k] * (np.diag(learner.A[i]) - np.diag(learner.B[i]) @ H[k]) for i in range(learner.order)]
-        C = small_companion(blocks)
+        C = small_companion(recursion_blocks(learner, H[k], Q[k]))
         P = np.eye(C.shape[0], dtype=C.dtype)
         for _ in range(trials):
             P = C @ P

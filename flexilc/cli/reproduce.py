@@ -6,6 +6,7 @@ import time
 from pathlib import Path
 
 from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from flexilc.cli.hydra_entry import run_hydra
 from flexilc.cli.run_job import run_task
@@ -23,7 +24,7 @@ def load_reproduce_config() -> ReproduceConfig:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(ReproduceConfig),
                                  OmegaConf.load(Path(CONFIG_DIR) / "reproduce.yaml"))
-    except Exception as exc:  # a typo in reproduce.yaml
+    except (OSError, OmegaConfBaseException) as exc:  # missing file, typo or wrong type
         raise ConfigError(f"conf/reproduce.yaml: {' '.join(str(exc).split())}") from exc
     return OmegaConf.to_object(merged)
 

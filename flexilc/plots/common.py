@@ -7,7 +7,6 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 STYLE = {"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9, "legend.fontsize": 8}
-ORDER_COLORS = {1: "tab:blue", 3: "tab:red"}
 
 
 def save(fig: plt.Figure, out_dir: Path, stem: str) -> list[str]:
