@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
 from flexilc.history import History
-from flexilc.learners import HigherOrderILC
+from flexilc.learners import Learner
 from flexilc.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
@@ -19,7 +19,7 @@ def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref: tuple) -
     return np.stack([qd - x[:, :n], dqd - x[:, n:2 * n], ddqd - ddq])
 
 
-def run_trials(loop: ClosedLoop, learner: HigherOrderILC, scenario: Scenario, trials: int, seed: int,
+def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
                on_trial: Callable[[int], None] | None = None) -> History:
     """Run ``trials`` learning trials on the (true) closed loop.
 
@@ -27,7 +27,7 @@ def run_trials(loop: ClosedLoop, learner: HigherOrderILC, scenario: Scenario, tr
     ----------
     loop : ClosedLoop
         The true plant under feedback (for a scenario with plant mismatch, the mismatched plant).
-    learner : HigherOrderILC
+    learner : Learner
         The learning law; it only sees past inputs and noisy measured errors.
     scenario : Scenario
         Initial error and measurement noise.

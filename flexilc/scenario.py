@@ -39,7 +39,7 @@ class Scenario:
         object.__setattr__(self, "plant_factors", {str(k): float(v) for k, v in dict(self.plant_factors).items()})
         if not np.all(np.isfinite(self.delta)):
             raise ConfigError(f"scenario.delta must be finite, got {list(self.delta)}")
-        for key, s in zip(("q", "dq", "ddq"), self.noise_std):
+        for key, s in zip(("q", "dq", "ddq"), self.noise_std, strict=True):
             if not (np.isfinite(s) and s >= 0):
                 raise ConfigError(f"scenario.noise.{key} must be a standard deviation ≥ 0, got {s}")
         for key, f in self.plant_factors.items():

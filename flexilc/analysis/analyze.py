@@ -8,7 +8,7 @@ norms that 30 (``trials``) nonlinear trials give, into one verdict.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -15,8 +15,8 @@ the full coupling between joints. The law of eq. 7 then acts on the input error
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 

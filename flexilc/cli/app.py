@@ -7,9 +7,6 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -69,7 +66,8 @@ def figures_cmd(path: Path = typer.Argument(..., help="A run directory or a swee
 
 @app.command("reproduce")
 def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outputs/reproduce/<date_time>)."),
-                  overrides: list[str] = typer.Argument(None, help="Extra overrides for every run, e.g. output.rerun=false")) -> None:
+                  overrides: list[str] = typer.Argument(
+                      None, help="Extra overrides for every run, e.g. output.rerun=false")) -> None:
     """Rerun the paper's section 6 (every sec6_* preset), write figures and report.md with a
     verdict on each claim."""
     from flexilc.cli.reproduce import reproduce
@@ -81,18 +79,13 @@ def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outp
 
 
 @app.command()
-def view(run_dir: Path = typer.Argument(..., help="A run directory holding run.rrd.")) -> None:
-    """Open the Rerun viewer on a run's timeline, or say how when there is no display."""
-    rrd = run_dir / "run.rrd" if run_dir.is_dir() else run_dir
-    if not rrd.exists():
-        raise ConfigError(f"no Rerun recording at {rrd} (was the run made with output.rerun=false?)")
-    has_display = sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    viewer = shutil.which("rerun")
-    if has_display and viewer:
-        raise SystemExit(subprocess.call([viewer, str(rrd)]))
-    print(f"flexilc: no display here. To review {rrd}:\n"
-          f"  on a machine with a display:  rerun {rrd}\n"
-          f"  or in a browser, from here:   rerun --web-viewer --bind 127.0.0.1 {rrd}   (then open the printed URL)")
+def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep directories or .rrd files."),
+         web: bool = typer.Option(False, "--web", help="Serve the web viewer on 127.0.0.1 instead of a native window."),
+         screenshot: Path = typer.Option(None, help="Render in headless Chromium to this PNG and exit."),
+         tab: str = typer.Option("errors", help="Tab shown by --screenshot: errors, inputs, tracking, rates, step.")) -> None:
+    """Open the Rerun viewer on one or more runs' timelines (a sweep: one recording per job)."""
+    from flexilc.cli.view import open_viewer
+    open_viewer(paths, web=web, screenshot=screenshot, tab=tab)
 
 
 def main() -> None:

@@ -7,17 +7,19 @@ bad key and value; the command line prints it as one line and exits with status 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import typing
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from flexilc.config.schema import Config
 from flexilc.errors import ConfigError
 from flexilc.feedback import LinearFeedback, link_pd, motor_pd
-from flexilc.learners import ErrorSignal, HigherOrderILC, ZeroPhaseLowPass
+from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
 from flexilc.plant import TwoLinkElastic
 from flexilc.reference import CosineReference
 from flexilc.scenario import Scenario
@@ -70,8 +72,13 @@ def _gain_rows(name: str, entries, order: int, n: int) -> np.ndarray:
     return np.stack(rows)
 
 
-def build_learner(cfg, grid: TimeGrid, n: int) -> HigherOrderILC:
-    c = _plain(cfg)
+def _q_filter(c, grid: TimeGrid) -> ZeroPhaseLowPass | None:
+    qf = c["q_filter"]
+    return None if qf["cutoff_hz"] is None else ZeroPhaseLowPass(qf["cutoff_hz"], qf["order"], grid.dt)
+
+
+def _higher_order(c, model: ClosedLoop) -> HigherOrderILC:
+    n, grid = model.n_joints, model.grid
     if c["order"] < 1:
         raise ConfigError(f"learner.order must be ≥ 1, got {c['order']}")
     try:
@@ -81,18 +88,61 @@ def build_learner(cfg, grid: TimeGrid, n: int) -> HigherOrderILC:
         if isinstance(exc, ConfigError):
             raise
         raise ConfigError(f"learner.A and learner.B must hold numbers, got A = {c['A']}, B = {c['B']}") from exc
-    qf = c["q_filter"]
-    q_filter = None if qf["cutoff_hz"] is None else ZeroPhaseLowPass(qf["cutoff_hz"], qf["order"], grid.dt)
     if not 0 <= c["lead"] < grid.n_samples:
         raise ConfigError(f"learner.lead must be in [0, {grid.n_samples}) samples, got {c['lead']}")
     err = c["error"]
     learner = HigherOrderILC(A=A, B=B, error=ErrorSignal(err["q"], err["dq"], err["ddq"]),
-                             q_filter=q_filter, lead=c["lead"])
+                             q_filter=_q_filter(c, grid), lead=c["lead"])
     residual = learner.eq9_residual
     if np.any(np.abs(residual) > 1e-9):
         warnings.warn(f"learner {c['name']!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
-                      "(the law then has no integral action on the input)", Eq9Warning, stacklevel=2)
+                      "(the law then has no integral action on the input)", Eq9Warning, stacklevel=3)
     return learner
+
+
+def _model_based(cls, c, model: ClosedLoop, **extra):
+    return cls(model=model, w_e=c["w_e"], linearize=c["linearize"], gain=c["gain"],
+               q_filter=_q_filter(c, model.grid), **extra)
+
+
+#: learner.kind -> builder(config dict, nominal closed loop). Add a law here, or name your own
+#: class with ``_target_`` and leave this table alone.
+LEARNERS = {
+    "higher_order": _higher_order,
+    "norm_optimal": lambda c, model: _model_based(NormOptimalILC, c, model, w_dv=c["w_dv"]),
+    "gradient": lambda c, model: _model_based(GradientILC, c, model, beta=c["beta"]),
+}
+
+
+def _from_target(c, model: ClosedLoop) -> Learner:
+    try:
+        cls = get_class(c["_target_"])
+    except Exception as exc:  # Hydra raises ImportError or ValueError, depending on the path
+        raise ConfigError(f"learner._target_: cannot import {c['_target_']!r} ({one_line_of(exc)})") from None
+    params = dict(c["params"])
+    if "model" in inspect.signature(cls).parameters:
+        params["model"] = model
+    try:
+        learner = cls(**params)
+    except TypeError as exc:
+        raise ConfigError(f"learner._target_ {c['_target_']}: {exc}") from None
+    if not isinstance(learner, Learner):
+        raise ConfigError(f"learner._target_ {c['_target_']} has no `order` and `next_input` (flexilc.learners.Learner)")
+    return learner
+
+
+def build_learner(cfg, model: ClosedLoop) -> Learner:
+    """The learner of ``cfg`` (the learner group), with ``model`` its nominal closed loop."""
+    c = _plain(cfg)
+    if c.get("_target_"):
+        return _from_target(c, model)
+    if c["kind"] not in LEARNERS:
+        raise ConfigError(f"learner.kind: unknown kind {c['kind']!r} (known: {', '.join(LEARNERS)})")
+    return LEARNERS[c["kind"]](c, model)
+
+
+def one_line_of(exc: BaseException) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
 
 
 def build_scenario(cfg) -> Scenario:
@@ -112,7 +162,7 @@ class RunSetup:
         The model the learner was designed on (used by the analysis).
     loop : ClosedLoop
         The true closed loop of the scenario (plant factors applied).
-    learner : HigherOrderILC
+    learner : Learner
     scenario : Scenario
     trials : int
     seed : int
@@ -122,7 +172,7 @@ class RunSetup:
 
     nominal: ClosedLoop
     loop: ClosedLoop
-    learner: HigherOrderILC
+    learner: Learner
     scenario: Scenario
     trials: int
     seed: int
@@ -156,7 +206,7 @@ def build_run(cfg) -> RunSetup:
     scenario = build_scenario(cfg.scenario)
     nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound)
     loop = ClosedLoop(plant.scaled(scenario.plant_factors), feedback, reference, grid, q_bound=cfg.sim.q_bound)
-    learner = build_learner(cfg.learner, grid, n)
+    learner = build_learner(cfg.learner, nominal)
     keys = {"learner": str(cfg.learner.name), "scenario": scenario.name, "seed": int(cfg.seed)}
     return RunSetup(nominal=nominal, loop=loop, learner=learner, scenario=scenario,
                     trials=int(cfg.trials), seed=int(cfg.seed), keys=keys)

@@ -8,7 +8,7 @@ physical sense later, when :mod:`flexilc.config.build` makes the core objects.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
@@ -22,10 +22,10 @@ class PlantConfig:
     L1: float = 1.0
     L2: float = 0.8
     g: float = 9.8
-    J: List[float] = field(default_factory=lambda: [5.0, 5.0])
-    K: List[float] = field(default_factory=lambda: [1000.0, 1000.0])
-    F1: List[float] = field(default_factory=lambda: [0.0, 0.0])
-    Fm: List[float] = field(default_factory=lambda: [0.0, 0.0])
+    J: list[float] = field(default_factory=lambda: [5.0, 5.0])
+    K: list[float] = field(default_factory=lambda: [1000.0, 1000.0])
+    F1: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    Fm: list[float] = field(default_factory=lambda: [0.0, 0.0])
 
 
 @dataclass
@@ -36,12 +36,12 @@ class FeedbackConfig:
     ``law: motor_pd`` (eq. 3) uses kp and kd. Gains are per joint, SI units.
     """
     law: str = "link_pd"
-    k1: Optional[List[float]] = None
-    k2: Optional[List[float]] = None
-    k3: Optional[List[float]] = None
+    k1: list[float] | None = None
+    k2: list[float] | None = None
+    k3: list[float] | None = None
     signs: str = "stabilising"
-    kp: Optional[List[float]] = None
-    kd: Optional[List[float]] = None
+    kp: list[float] | None = None
+    kd: list[float] | None = None
 
 
 @dataclass
@@ -55,21 +55,37 @@ class ErrorConfig:
 @dataclass
 class QFilterConfig:
     """Zero-phase Butterworth Q-filter; ``cutoff_hz: null`` switches it off."""
-    cutoff_hz: Optional[float] = None
+    cutoff_hz: float | None = None
     order: int = 2
 
 
 @dataclass
 class LearnerConfig:
-    """Eq. 7. ``A`` and ``B`` hold ``order`` entries, each a number (both joints) or a
-    list with one number per joint."""
+    """One learning law, chosen by ``kind`` (the registry in :mod:`flexilc.config.build`).
+
+    ``higher_order`` (eq. 7): ``order``, ``A`` and ``B`` (``order`` entries, each a number for
+    both joints or one number per joint), ``error``, ``q_filter`` (on v), ``lead``.
+    ``norm_optimal`` and ``gradient``: ``w_e`` (1/rad² per joint), ``w_dv`` (1/(N·m)², norm
+    optimal), ``beta`` (gradient step, null = exact line search), ``linearize``
+    (``every_trial`` or ``once``), ``gain`` and ``q_filter`` (on the input change).
+    ``_target_``: a class of your own, built as ``cls(model=<nominal ClosedLoop>, **params)``
+    when its constructor takes ``model``, else ``cls(**params)``.
+    """
     name: str = "learner"
+    kind: str = "higher_order"
     order: int = 1
-    A: List[Any] = field(default_factory=lambda: [1.0])
-    B: List[Any] = field(default_factory=lambda: [0.5])
+    A: list[Any] = field(default_factory=lambda: [1.0])
+    B: list[Any] = field(default_factory=lambda: [0.5])
     error: ErrorConfig = field(default_factory=ErrorConfig)
     q_filter: QFilterConfig = field(default_factory=QFilterConfig)
     lead: int = 0
+    w_e: list[float] = field(default_factory=lambda: [1.0, 1.0])
+    w_dv: list[float] = field(default_factory=lambda: [1e-8, 1e-8])
+    beta: float | None = None
+    linearize: str = "every_trial"
+    gain: float = 1.0
+    _target_: str | None = None
+    params: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass
@@ -83,18 +99,18 @@ class NoiseConfig:
 @dataclass
 class ScenarioConfig:
     name: str = "nominal"
-    delta: List[float] = field(default_factory=lambda: [0.0, 0.0])
-    plant_factors: Dict[str, float] = field(default_factory=dict)
+    delta: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    plant_factors: dict[str, float] = field(default_factory=dict)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
 
 @dataclass
 class ReferenceConfig:
-    q0: List[float] = field(default_factory=lambda: [-1.57, 2.967])
-    amplitude: List[float] = field(default_factory=lambda: [0.916, -1.047])
+    q0: list[float] = field(default_factory=lambda: [-1.57, 2.967])
+    amplitude: list[float] = field(default_factory=lambda: [0.916, -1.047])
     omega: float = 1.26
     t_end: float = 2.5
-    q_final: List[float] = field(default_factory=lambda: [0.261, 0.8726])
+    q_final: list[float] = field(default_factory=lambda: [0.261, 0.8726])
 
 
 @dataclass
@@ -131,8 +147,8 @@ def register() -> None:
 @dataclass
 class ReproduceConfig:
     """conf/reproduce.yaml: what ``flexilc reproduce`` compares and how it judges."""
-    families: Dict[str, List[str]] = field(default_factory=dict)
-    scenarios: List[str] = field(default_factory=list)
-    shown_trials: List[int] = field(default_factory=lambda: [1, 2, 5, 10, 20, 30])
+    families: dict[str, list[str]] = field(default_factory=dict)
+    scenarios: list[str] = field(default_factory=list)
+    shown_trials: list[int] = field(default_factory=lambda: [1, 2, 5, 10, 20, 30])
     threshold_rad: float = 0.08
-    tail_window_s: List[float] = field(default_factory=lambda: [2.5, 3.0])
+    tail_window_s: list[float] = field(default_factory=lambda: [2.5, 3.0])

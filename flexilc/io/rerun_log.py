@@ -1,80 +1,195 @@
-"""run.rrd: every trial on a Rerun timeline.
+"""run.rrd: every trial on a Rerun timeline, with a default blueprint that opens on data.
 
 Layout
 ------
-``trials/<k>/{q, dq, qd, e_q, e_dq, e_ddq, v, u}``
-    One entity path per trial k (3 digits, 1-based), two series (one per joint) on the
-    within-trial ``time`` timeline (s). ``qd`` is the desired link angle q_d.
-``metrics/{max_abs_e_q, rms_e_q}``
-    Per-trial metrics, one series per joint, on the ``trial`` sequence timeline.
+``trials/<signal>/joint_<j>/<k>``
+    One entity per signal, joint j and trial k (1-based, zero-padded) on the within-trial
+    ``time`` timeline (s); signals q (rad), dq (rad/s), e_q, e_dq, e_ddq, v and u (N·m).
+    Each series is named ``trial k · joint j`` and coloured by trial with the figures'
+    colour map (viridis, trial 1 dark blue to the last trial yellow).
+``reference/q_d/joint_<j>``
+    The desired link angle q_d (rad) on ``time``, logged once (it is the same in every trial).
+``per_trial/log10_{max_abs,rms}_e_q/joint_<j>``
+    Static bar charts over the trial number of log10 max_t|e_q| and log10 RMS e_q (rad).
+    Static data shows whatever timeline is active, so the metrics are visible the moment
+    the recording opens on ``time`` (Rerun 0.41 has one active timeline for all views and no
+    per-view timeline; a scalar series on ``trial`` would be empty there).
+``metrics/{max_abs_e_q,rms_e_q}/joint_<j>``
+    The same metrics as scalar series on the ``trial`` sequence timeline.
+``at_trial/e_q/joint_<j>``
+    e_q(t) of trial k as a bar chart at ``trial = k``: on the ``trial`` timeline this view
+    follows the cursor, so a reviewer steps through the trials one at a time.
+
+The default blueprint opens on the ``time`` timeline in the tab "errors": one column per joint,
+e_qj of every trial above the per-trial bar charts of that joint. Further tabs: "inputs" (v and
+u), "tracking" (q of every trial against q_d), "rates" (e_dq, e_ddq), and "step", whose views
+are on the ``trial`` timeline (switch the time panel to ``trial`` and step with the arrow keys).
 
 An explicit :class:`rerun.RecordingStream` is used (no global Rerun state), so writing
-works inside launcher worker processes.
+works inside launcher worker processes. Each recording has its own recording id, so that
+several runs opened together stay separate recordings in one viewer.
 """
 
 from __future__ import annotations
 
+import uuid
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
+from matplotlib import colormaps
 
+from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
 
 RRD_FILE = "run.rrd"
-TRIAL_SERIES = ("q", "dq", "qd", "e_q", "e_dq", "e_ddq", "v", "u")
+TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")
+APPLICATION_ID = "flexilc"
+REFERENCE_COLOR = [230, 60, 60]
+BAR_COLOR = [31, 119, 180]
+JOINT_COLORS = ([31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40])  # matplotlib C0..C3
+LEGEND_MAX_TRIALS = 10
+TABS = ("errors", "inputs", "tracking", "rates", "step")
 
 
-def trial_path(trial: int, series: str) -> str:
-    """Entity path of one series of one trial (1-based)."""
-    return f"trials/{trial:03d}/{series}"
+def trial_label(trial: int, n_trials: int) -> str:
+    """Zero-padded trial number, as used in entity paths (at least 3 digits)."""
+    return f"{trial:0{max(3, len(str(n_trials)))}d}"
 
 
-def trial_series(history: History, reference_q: np.ndarray) -> dict[str, np.ndarray]:
-    """The logged series, each of shape (K, N, n)."""
+def trial_path(series: str, joint: int, trial: int, n_trials: int) -> str:
+    """Entity path of one series of one joint (1-based) in one trial (1-based)."""
+    return f"trials/{series}/joint_{joint}/{trial_label(trial, n_trials)}"
+
+
+def trial_colors(n_trials: int) -> np.ndarray:
+    """One RGB colour per trial, shape (K, 3), uint8: viridis from trial 1 to trial K."""
+    s = np.linspace(0.0, 1.0, n_trials) if n_trials > 1 else np.zeros(1)
+    return (colormaps["viridis"](s)[:, :3] * 255).round().astype(np.uint8)
+
+
+def trial_series(history: History) -> dict[str, np.ndarray]:
+    """The per-trial logged series, each of shape (K, N, n)."""
     n = history.n_joints
-    out = {"q": history.x[:, :, :n], "dq": history.x[:, :, n:2 * n],
-           "qd": np.broadcast_to(reference_q, history.v.shape), "v": history.v, "u": history.u}
+    out = {"q": history.x[:, :, :n], "dq": history.x[:, :, n:2 * n], "v": history.v, "u": history.u}
     for i, name in enumerate(SIGNALS):
         out[name] = history.errors[:, i]
     return out
 
 
-def blueprint() -> rrb.Blueprint:
-    """Opens on the link-angle errors of every trial and the per-trial metrics."""
+def _series_view(name: str, origin: str, legend: bool, extra: Sequence[str] = ()) -> rrb.TimeSeriesView:
+    """A time-series view of ``origin/**`` (and the exact paths ``extra``)."""
+    return rrb.TimeSeriesView(name=name, origin=origin, contents=["$origin/**", *extra],
+                              plot_legend=rrb.PlotLegend(visible=legend))
+
+
+def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint:
+    """The default blueprint; every entity filter is a trailing ``/**`` or an exact path.
+
+    Parameters
+    ----------
+    n_joints, n_trials : int
+        Shape of the run. Legends (one entry per trial) are shown up to
+        ``LEGEND_MAX_TRIALS`` trials; beyond, the hover tooltip still names each curve's trial.
+    tab : str
+        The tab that opens, one of ``TABS``; the step tab opens on the ``trial`` timeline,
+        the others on ``time``.
+    """
+    if tab not in TABS:
+        raise ConfigError(f"unknown tab {tab!r}; choose one of {', '.join(TABS)}")
+    joints = range(1, n_joints + 1)
+    legend = n_trials <= LEGEND_MAX_TRIALS
+    no_legend = rrb.PlotLegend(visible=False)
+
+    def per_joint(title: str, signal: str, unit: str) -> list[rrb.TimeSeriesView]:
+        return [_series_view(f"{title}{j} of every trial ({unit})", f"/trials/{signal}/joint_{j}", legend)
+                for j in joints]
+
+    errors = rrb.Horizontal(
+        *[rrb.Vertical(
+            _series_view(f"e_q{j} of every trial (rad)", f"/trials/e_q/joint_{j}", legend),
+            rrb.Horizontal(*[rrb.BarChartView(name=f"log10 {label}{j} per trial (rad)",
+                                              origin=f"/per_trial/log10_{metric}/joint_{j}", plot_legend=no_legend)
+                             for metric, label in (("max_abs_e_q", "max|e_q"), ("rms_e_q", "RMS e_q"))]),
+            row_shares=[3, 2]) for j in joints],
+        name=TABS[0],
+    )
+    inputs = rrb.Vertical(rrb.Horizontal(*per_joint("v", "v", "N·m")), rrb.Horizontal(*per_joint("u", "u", "N·m")),
+                          name=TABS[1])
+    tracking = rrb.Horizontal(
+        *[_series_view(f"q{j} of every trial and q_d{j} (red) (rad)", f"/trials/q/joint_{j}", legend,
+                       [f"/reference/q_d/joint_{j}"]) for j in joints],
+        name=TABS[2])
+    rates = rrb.Vertical(rrb.Horizontal(*per_joint("e_dq", "e_dq", "rad/s")),
+                         rrb.Horizontal(*per_joint("e_ddq", "e_ddq", "rad/s²")), name=TABS[3])
+    step = rrb.Vertical(
+        rrb.Horizontal(*[rrb.BarChartView(name=f"e_q{j} of the trial at the cursor (rad)",
+                                          origin=f"/at_trial/e_q/joint_{j}", plot_legend=no_legend) for j in joints]),
+        rrb.Horizontal(rrb.TimeSeriesView(name="max|e_q| per trial (rad)", origin="/metrics/max_abs_e_q"),
+                       rrb.TimeSeriesView(name="RMS e_q per trial (rad)", origin="/metrics/rms_e_q")),
+        name=TABS[4],
+    )
     return rrb.Blueprint(
-        rrb.Vertical(
-            rrb.TimeSeriesView(name="e_q of every trial (rad)", origin="/trials", contents="$origin/*/e_q"),
-            rrb.Horizontal(
-                rrb.TimeSeriesView(name="max |e_q| per trial (rad)", origin="/metrics/max_abs_e_q"),
-                rrb.TimeSeriesView(name="RMS e_q per trial (rad)", origin="/metrics/rms_e_q"),
-            ),
-            row_shares=[2, 1],
-        ),
-        collapse_panels=True,
+        rrb.Tabs(errors, inputs, tracking, rates, step, active_tab=TABS.index(tab)),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(timeline="trial" if tab == TABS[4] else "time", state="collapsed", play_state="paused"),
     )
 
 
 def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
-    """Write run.rrd into ``out_dir`` and return its path."""
-    path = Path(out_dir) / RRD_FILE
-    rec = rr.RecordingStream(application_id="flexilc",
-                             recording_id=f"{keys['learner']}-{keys['scenario']}-{keys['seed']}")
-    rec.save(path, default_blueprint=blueprint())
-    n = history.n_joints
-    joint_names = [f"joint {i + 1}" for i in range(n)]
-    series = trial_series(history, history.reference[0])
+    """Write run.rrd into ``out_dir`` and return its path.
+
+    Parameters
+    ----------
+    out_dir : Path
+        Run directory.
+    history : History
+        The run's histories, K trials of N samples for n joints.
+    keys : dict
+        Run keys ``learner``, ``scenario``, ``seed``; they and the directory name make the
+        recording's name shown in the viewer.
+    """
+    out_dir = Path(out_dir)
+    path = out_dir / RRD_FILE
+    rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
+    n, n_trials = history.n_joints, history.n_trials
+    rec.save(path, default_blueprint=blueprint(n, n_trials))
+    rec.send_recording_name(f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {out_dir.name}")
+    colors = trial_colors(n_trials)
     time = rr.TimeColumn("time", duration=history.t)
-    for k in range(history.n_trials):
-        for name, values in series.items():
-            rec.log(trial_path(k + 1, name), rr.SeriesLines(names=joint_names), static=True)
-            rec.send_columns(trial_path(k + 1, name), indexes=[time],
-                             columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[k])))
-    trial = rr.TimeColumn("trial", sequence=np.arange(1, history.n_trials + 1))
+    for name, values in trial_series(history).items():
+        for j in range(n):
+            for k in range(n_trials):
+                ent = trial_path(name, j + 1, k + 1, n_trials)
+                rec.log(ent, rr.SeriesLines(names=f"trial {k + 1} · joint {j + 1}", colors=colors[k]), static=True)
+                rec.send_columns(ent, indexes=[time],
+                                 columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[k, :, j])))
+    for j in range(n):
+        ent = f"reference/q_d/joint_{j + 1}"
+        rec.log(ent, rr.SeriesLines(names=f"q_d · joint {j + 1}", colors=REFERENCE_COLOR, widths=2.0), static=True)
+        rec.send_columns(ent, indexes=[time], columns=rr.Scalars.columns(scalars=history.reference[0, :, j]))
+    trials = np.arange(1, n_trials + 1)
+    trial = rr.TimeColumn("trial", sequence=trials)
+    e_q = history.errors[:, SIGNALS.index("e_q")]
     for name, values in (("max_abs_e_q", history.max_abs("e_q")), ("rms_e_q", history.rms("e_q"))):
-        rec.log(f"metrics/{name}", rr.SeriesLines(names=joint_names), static=True)
-        rec.send_columns(f"metrics/{name}", indexes=[trial], columns=rr.Scalars.columns(scalars=values))
+        for j in range(n):
+            ent = f"metrics/{name}/joint_{j + 1}"
+            rec.log(ent, rr.SeriesLines(names=f"joint {j + 1}", colors=JOINT_COLORS[j % len(JOINT_COLORS)]), static=True)
+            rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=values[:, j]))
+            with np.errstate(divide="ignore"):
+                log10 = np.maximum(np.log10(values[:, j]), -16.0)
+            rec.log(f"per_trial/log10_{name}/joint_{j + 1}", rr.BarChart(log10, abscissa=trials - 0.5, color=BAR_COLOR),
+                    static=True)
+    bar_width = np.full(history.t.shape, history.t[1] - history.t[0], dtype=np.float32)
+    for j in range(n):
+        for k in range(n_trials):
+            rec.set_time("trial", sequence=k + 1)
+            rec.log(f"at_trial/e_q/joint_{j + 1}",
+                    rr.BarChart(e_q[k, :, j], abscissa=history.t, widths=bar_width, color=colors[k]))
     rec.flush()
     rec.disconnect()
     return path
+

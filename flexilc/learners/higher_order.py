@@ -13,8 +13,8 @@ A = 1 it is the classic first-order law. History before the first trial counts a
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 
@@ -139,6 +139,6 @@ class HigherOrderILC:
         if len(past_inputs) != len(past_eps) or not past_inputs:
             raise ValueError("need the same positive number of past inputs and past errors")
         v_next = np.zeros_like(past_inputs[0])
-        for i, (v_i, eps_i) in enumerate(zip(past_inputs[: self.order], past_eps[: self.order])):
+        for i, (v_i, eps_i) in enumerate(zip(past_inputs[: self.order], past_eps[: self.order], strict=True)):
             v_next += self.A[i] * v_i + self.B[i] * eps_i
         return self.q_filter(v_next) if self.q_filter is not None else v_next

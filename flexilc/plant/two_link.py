@@ -88,7 +88,7 @@ class TwoLinkElastic:
         return np.array([self.m1, self.m2, self.L1, self.L2, self.g, *self.J, *self.K, *self.F1, *self.Fm],
                         dtype=np.float64)
 
-    def scaled(self, factors: dict[str, float]) -> "TwoLinkElastic":
+    def scaled(self, factors: dict[str, float]) -> TwoLinkElastic:
         """A copy with some parameters multiplied by factors, e.g. ``{"m2": 1.2}``.
 
         Used by scenarios to make the true plant differ from the nominal one.

@@ -22,7 +22,6 @@ from flexilc.plant.two_link import accel as plant_accel
 from flexilc.reference import evaluate as reference_at
 
 
-
 @njit(cache=True, inline="always", error_model="numpy")
 def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
     """dx/dt of the closed loop at (t, x) with the held learning input v[j]; also writes u."""
@@ -110,3 +109,76 @@ def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
         for m in range(nx):
             x[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
     return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
+    """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
+    nx = x.shape[0]
+    h2 = 0.5 * dt
+    _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        xs[m] = x[m] + h2 * k1[m]
+    _closed_loop(p, fb, ref_p, t + h2, xs, vj, 0, k2, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        xs[m] = x[m] + h2 * k2[m]
+    _closed_loop(p, fb, ref_p, t + h2, xs, vj, 0, k3, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        xs[m] = x[m] + dt * k3[m]
+    _closed_loop(p, fb, ref_p, t + dt, xs, vj, 0, k4, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        out[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_step_jacobians(p, fb, ref_p, X, v, dt, h, PHI, GAM):
+    """Jacobians of the RK4 step map x_{j+1} = F_j(x_j, v_j) along a simulated trial.
+
+    Central differences of :func:`_rk4_step` (the same step :func:`rk4_trial` takes), so the
+    linear time-varying model δx_{j+1} = Φ_j δx_j + Γ_j δv_j is the exact first-order model of
+    the simulated trial map, up to O(h²).
+
+    Parameters
+    ----------
+    p, fb, ref_p : ndarray
+        As in :func:`rk4_trial`.
+    X : ndarray, shape (N, 4n)
+        The trajectory to linearise along (states at the samples).
+    v : ndarray, shape (N, n)
+        The learning input of that trajectory, N·m.
+    dt, h : float
+        Step (s) and difference increment.
+    PHI : ndarray, shape (N - 1, 4n, 4n)
+        Filled with Φ_j = ∂F_j/∂x.
+    GAM : ndarray, shape (N - 1, 4n, n)
+        Filled with Γ_j = ∂F_j/∂v_j, per N·m.
+    """
+    N, n = v.shape
+    nx = X.shape[1]
+    k1, k2, k3, k4, xs = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
+    u, ddq, ddth, qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    plus, minus, xp = np.empty(nx), np.empty(nx), np.empty(nx)
+    vj = np.empty((1, n))
+    for j in range(N - 1):
+        t = j * dt
+        for i in range(n):
+            vj[0, i] = v[j, i]
+        for c in range(nx):
+            for m in range(nx):
+                xp[m] = X[j, m]
+            xp[c] = X[j, c] + h
+            _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+            xp[c] = X[j, c] - h
+            _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+            for m in range(nx):
+                PHI[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
+        for m in range(nx):
+            xp[m] = X[j, m]
+        for c in range(n):
+            vj[0, c] = v[j, c] + h
+            _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+            vj[0, c] = v[j, c] - h
+            _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+            vj[0, c] = v[j, c]
+            for m in range(nx):
+                GAM[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)

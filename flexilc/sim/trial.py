@@ -86,6 +86,11 @@ class ClosedLoop:
     def n_joints(self) -> int:
         return self.plant.n_joints
 
+    @property
+    def kernel_args(self) -> tuple:
+        """(plant, feedback, reference) parameters packed for the compiled kernels."""
+        return self._packed
+
     def initial_state(self, delta=None) -> np.ndarray:
         """x(0): links at q_d(0) + δ, at rest, rotors deflected by gravity (MODEL.md), shape (4n,)."""
         qd0 = self.reference.sample(np.zeros(1))[0][0]

@@ -6,7 +6,7 @@ from rerun.chunk import RrdReader
 
 from flexilc.driver import run_trials
 from flexilc.io.parquet import read_errors, read_summary, write_history
-from flexilc.io.rerun_log import TRIAL_SERIES, write_recording
+from flexilc.io.rerun_log import TRIAL_SERIES, trial_colors, trial_path, write_recording
 from tests.conftest import setup_for
 
 
@@ -39,31 +39,66 @@ def test_rrd_series_equal_the_parquet_values(tmp_path):
     df = read_errors(tmp_path)
     for k in (1, 4):
         for name in ("e_q", "e_dq", "e_ddq", "v"):
-            t, vals = series[f"trials/{k:03d}/{name}"]
-            order = np.argsort(t, kind="stable")
             wide = df[df.trial == k].pivot(index="k", columns="joint", values=name).to_numpy()
-            np.testing.assert_array_equal(vals[order], wide)
-            np.testing.assert_allclose(t[order], h.t, atol=1e-9)
+            for j in (1, 2):
+                t, vals = series[trial_path(name, j, k, 4)]
+                order = np.argsort(t, kind="stable")
+                np.testing.assert_array_equal(vals[order, 0], wide[:, j - 1])
+                np.testing.assert_allclose(t[order], h.t, atol=1e-9)
         for name in TRIAL_SERIES:
-            assert f"trials/{k:03d}/{name}" in series
-    np.testing.assert_array_equal(series["trials/002/q"][1][np.argsort(series["trials/002/q"][0])], h.x[1, :, :2])
-    trial, max_abs = series["metrics/max_abs_e_q"]
+            assert trial_path(name, 2, k, 4) in series
+    t, q2 = series[trial_path("q", 1, 2, 4)]
+    np.testing.assert_array_equal(q2[np.argsort(t), 0], h.x[1, :, 0])
     summary = read_summary(tmp_path).pivot(index="trial", columns="joint", values="max_abs_e_q")
-    np.testing.assert_array_equal(trial, [1, 2, 3, 4])
-    np.testing.assert_array_equal(max_abs, summary.to_numpy())
+    for j in (1, 2):
+        trial, max_abs = series[f"metrics/max_abs_e_q/joint_{j}"]
+        np.testing.assert_array_equal(trial, [1, 2, 3, 4])
+        np.testing.assert_array_equal(max_abs[:, 0], summary[j].to_numpy())
     res = subprocess.run(["rerun", "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
 
 
-def test_default_blueprint_opens_on_the_error_plots(tmp_path):
+def test_series_carry_the_trial_in_name_and_colour(tmp_path):
     s = setup_for()
-    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 2, 0), s.keys)
+    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 3, 0), s.keys)
+    names, colors = {}, {}
+    for chunk in RrdReader(path).stream():
+        rb = chunk.to_record_batch()
+        ent = chunk.entity_path.lstrip("/")
+        if "SeriesLines:names" in rb.schema.names and ent.startswith("trials/e_q/joint_1/"):
+            names[ent] = rb.column("SeriesLines:names").to_pylist()[0][0]
+            colors[ent] = rb.column("SeriesLines:colors").to_pylist()[0][0]
+    assert names == {f"trials/e_q/joint_1/00{k}": f"trial {k} · joint 1" for k in (1, 2, 3)}
+    expected = trial_colors(3)
+    for k in (1, 2, 3):  # 0xRRGGBBAA, viridis from dark blue to yellow
+        c = colors[f"trials/e_q/joint_1/00{k}"]
+        assert [(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255] == expected[k - 1].tolist()
+    assert expected[0, 2] > expected[0, 1] and expected[2, 0] > 200 and expected[2, 1] > 200
+
+
+def blueprint_views(path):
+    """(view class, origin, contents queries) of every view of the file's default blueprint."""
     reader = RrdReader(path)
     assert len(reader.blueprints()) == 1
-    values = []
+    views = {}
     for chunk in reader.stream(store=reader.blueprints()[0]):
         rb = chunk.to_record_batch()
-        for name in ("ViewContents:query", "ViewBlueprint:space_origin"):
+        ent = chunk.entity_path
+        for name in ("ViewBlueprint:class_identifier", "ViewBlueprint:space_origin", "ViewContents:query"):
             if name in rb.schema.names:
-                values += [v for row in rb.column(name).to_pylist() for v in row]
-    assert "$origin/*/e_q" in values and "/trials" in values and "/metrics/max_abs_e_q" in values
+                views.setdefault(ent.split("/")[-1] if "ViewContents" in name else ent, {})[name] = \
+                    [v for row in rb.column(name).to_pylist() if row for v in row]
+    return views
+
+
+def test_every_blueprint_view_matches_logged_entities(tmp_path):
+    s = setup_for()
+    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 2, 0), s.keys)
+    entities = {c.entity_path for c in RrdReader(path).stream()}
+    origins = [v["ViewBlueprint:space_origin"][0] for v in blueprint_views(path).values()
+               if "ViewBlueprint:space_origin" in v]
+    assert len(origins) == 6 + 4 + 2 + 4 + 4  # the errors, inputs, tracking, rates and step tabs
+    for origin in origins:
+        assert any(e == origin or e.startswith(origin + "/") for e in entities), origin
+    queries = [q for v in blueprint_views(path).values() for q in v.get("ViewContents:query", [])]
+    assert queries and all(q.startswith("$origin/**") or "*" not in q for q in queries), queries

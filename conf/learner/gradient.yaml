@@ -1,0 +1,9 @@
+# Steepest-descent ILC (Owens 2016): Δv = β·Gᵀ W_e e_q, Gᵀ by the adjoint (backward) pass of the
+# nominal model linearised along its own run of the last input.
+name: gradient
+kind: gradient
+w_e: [1.0, 1.0]        # 1/rad², per joint
+beta: null             # step; null = exact line search on the model
+linearize: every_trial # or: once
+gain: 1.0
+q_filter: {cutoff_hz: null, order: 2}

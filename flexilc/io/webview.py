@@ -1,0 +1,182 @@
+"""Render recordings in the real Rerun web viewer, in headless Chromium, to a PNG.
+
+This is what ``flexilc view --screenshot`` and the real-browser test use: the Rerun CLI serves
+its web viewer and the recordings on loopback, Chromium opens it with every other host blocked,
+and the page is driven over the DevTools protocol, waiting in real time until the picture is
+stable (a ``--screenshot`` with a virtual time budget can catch the loading splash).
+
+Needs ``chromium`` (Debian's package) and ``websocket-client`` (the ``browser`` extra).
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import tempfile
+import time
+import urllib.parse
+import urllib.request
+from collections.abc import Sequence
+from contextlib import ExitStack, contextmanager
+from pathlib import Path
+
+from flexilc.errors import ConfigError
+
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium executable, or None."""
+    for name in CHROMIUM_NAMES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def viewer_command(rrd_paths: Sequence[Path], web_port: int, grpc_port: int) -> list[str]:
+    """The Rerun CLI call that serves ``rrd_paths`` in its web viewer on loopback only."""
+    rerun = shutil.which("rerun")
+    if rerun is None:
+        raise ConfigError("the rerun executable (from rerun-sdk) is not on PATH")
+    return [rerun, "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(web_port),
+            "--port", str(grpc_port), "--renderer", "webgl", *map(str, rrd_paths)]
+
+
+def viewer_url(web_port: int, grpc_port: int) -> str:
+    """URL of the web viewer page connected to the gRPC proxy that holds the recordings."""
+    proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+    return f"http://127.0.0.1:{web_port}/?url={proxy}"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _wait_http(url: str, timeout: float) -> str:
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with urllib.request.urlopen(url, timeout=2) as r:
+                return r.read().decode()
+        except OSError:
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"nothing answered at {url} within {timeout:.0f} s") from None
+            time.sleep(0.2)
+
+
+@contextmanager
+def _process(cmd: list[str], **kw):
+    """Run ``cmd`` in its own process group and end the whole group on exit.
+
+    (``rerun`` on PATH may be a wrapper that starts the real binary as a child; ending only
+    the wrapper would leave the viewer server running.)
+    """
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, **kw)
+    try:
+        yield proc
+    finally:
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(proc.pid, sig)
+                proc.wait(5)
+                break
+            except ProcessLookupError:
+                break
+            except subprocess.TimeoutExpired:
+                continue
+
+
+class _DevTools:
+    """A minimal DevTools-protocol client over one page's websocket."""
+
+    def __init__(self, ws_url: str):
+        import websocket  # websocket-client, the ``browser`` extra
+
+        self._ws = websocket.create_connection(ws_url, timeout=60, suppress_origin=True)
+        self._id = 0
+
+    def call(self, method: str, **params) -> dict:
+        self._id += 1
+        self._ws.send(json.dumps({"id": self._id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self._ws.recv())
+            if msg.get("id") == self._id:
+                if "error" in msg:
+                    raise RuntimeError(f"DevTools {method}: {msg['error']}")
+                return msg.get("result", {})
+
+    def close(self) -> None:
+        self._ws.close()
+
+
+def screenshot(rrd_paths: Sequence[Path], out_png: Path, *, width: int = 1600, height: int = 1000,
+               settle_s: float = 6.0, timeout_s: float = 120.0, chromium: str | None = None) -> Path:
+    """Open ``rrd_paths`` in the Rerun web viewer in headless Chromium and save a screenshot.
+
+    Parameters
+    ----------
+    rrd_paths : sequence of Path
+        Recordings to open together (each stays its own recording).
+    out_png : Path
+        Where the PNG goes.
+    width, height : int
+        Browser viewport, px.
+    settle_s : float
+        The picture must stay unchanged for this long (s, real time) before it is taken.
+    timeout_s : float
+        Give up after this long (s) and keep the last picture.
+    chromium : str, optional
+        Chromium executable; found on PATH by default.
+
+    Returns
+    -------
+    Path
+        ``out_png``.
+    """
+    chromium = chromium or find_chromium()
+    if chromium is None:
+        raise ConfigError("no Chromium found (install Debian's chromium package)")
+    out_png = Path(out_png)
+    web_port, grpc_port, debug_port = _free_port(), _free_port(), _free_port()
+    env = dict(os.environ, BROWSER="true")  # the Rerun CLI must not try to open a browser itself
+    with ExitStack() as stack:
+        stack.enter_context(_process(viewer_command(rrd_paths, web_port, grpc_port), env=env))
+        _wait_http(f"http://127.0.0.1:{web_port}/", 30)
+        profile = stack.enter_context(tempfile.TemporaryDirectory(prefix="flexilc-chromium-"))
+        stack.enter_context(_process([
+            chromium, "--headless=new", "--no-sandbox", "--disable-gpu-sandbox", "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run", "--disable-background-networking",
+            "--disable-component-update", "--disable-sync", "--disable-extensions", f"--user-data-dir={profile}",
+            "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE 127.0.0.1", "--proxy-server=direct://",
+            f"--window-size={width},{height}", f"--remote-debugging-port={debug_port}",
+            "--remote-debugging-address=127.0.0.1", "about:blank"]))
+        _wait_http(f"http://127.0.0.1:{debug_port}/json/version", 30)
+        pages = json.loads(_wait_http(f"http://127.0.0.1:{debug_port}/json/list", 10))
+        page = next(p for p in pages if p.get("type") == "page")
+        tools = _DevTools(page["webSocketDebuggerUrl"])
+        stack.callback(tools.close)
+        tools.call("Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1, mobile=False)
+        tools.call("Page.enable")
+        tools.call("Page.navigate", url=viewer_url(web_port, grpc_port))
+        png, last, stable_since = b"", b"", None
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            time.sleep(1.0)
+            png = base64.b64decode(tools.call("Page.captureScreenshot", format="png")["data"])
+            if png == last:
+                stable_since = stable_since or time.monotonic()
+                if time.monotonic() - stable_since >= settle_s:
+                    break
+            else:
+                last, stable_since = png, None
+        out_png.parent.mkdir(parents=True, exist_ok=True)
+        out_png.write_bytes(png)
+    return out_png

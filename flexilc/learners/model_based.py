@@ -1,0 +1,138 @@
+"""Model-based ILC on the nonlinear arm: norm-optimal and steepest-descent (gradient) updates.
+
+Both act on the link-angle error e_q and use the learner's own nominal closed loop,
+linearised along its own simulation of the last trial's input (``linearize="every_trial"``) or
+once, along the trial with v = 0 (``"once"``); the true plant stays unknown to them. The update
+is v_{k+1} = v_k + γ·𝒬[Δv_k], with an optional zero-phase Q-filter 𝒬 on the change, which
+keeps the measurement noise of e_q out of v (see README, "Noise").
+
+References
+----------
+N. Amann, D. H. Owens, E. Rogers, "Iterative learning control for discrete-time systems with
+exponential rate of convergence", IEE Proc. Control Theory Appl. 143(2), 1996 (norm-optimal).
+D. H. Owens, "Iterative Learning Control: An Optimization Paradigm", Springer 2016, ch. 7
+(steepest descent with exact line search).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flexilc.errors import ConfigError
+from flexilc.learners.q_filter import ZeroPhaseLowPass
+from flexilc.sim.ltv import TrialModel, linearize_trial
+from flexilc.sim.trial import ClosedLoop
+
+LINEARIZE = ("every_trial", "once")
+
+
+@dataclass
+class ModelBasedILC:
+    """Shared part of the model-based laws: the nominal model, its linearisation, gain and Q.
+
+    Parameters
+    ----------
+    model : ClosedLoop
+        The nominal closed loop the learner believes in (not the scenario's true plant).
+    w_e : ndarray, shape (n,)
+        Error weight per joint, 1/rad².
+    linearize : str
+        ``every_trial`` or ``once`` (see the module docstring).
+    gain : float
+        Relaxation γ of the update, in (0, 1].
+    q_filter : ZeroPhaseLowPass or None
+        Optional zero-phase low-pass on the input change.
+    """
+
+    model: ClosedLoop
+    w_e: np.ndarray
+    linearize: str = "every_trial"
+    gain: float = 1.0
+    q_filter: ZeroPhaseLowPass | None = None
+    order: int = field(default=1, init=False)
+    _once: list = field(default_factory=list, init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        self.w_e = np.asarray(self.w_e, dtype=float)
+        if self.w_e.shape != (self.model.n_joints,) or not np.all(self.w_e >= 0) or not np.any(self.w_e > 0):
+            raise ConfigError(f"learner.w_e must be {self.model.n_joints} weights ≥ 0, not all zero, got {self.w_e.tolist()}")
+        if self.linearize not in LINEARIZE:
+            raise ConfigError(f"learner.linearize must be one of {', '.join(LINEARIZE)}, got {self.linearize!r}")
+        if not 0 < self.gain <= 1:
+            raise ConfigError(f"learner.gain must be in (0, 1], got {self.gain}")
+
+    def trial_model(self, v: np.ndarray) -> TrialModel:
+        """The nominal model linearised for the trial that ran with input ``v`` (N·m, (N, n))."""
+        if self.linearize == "once":
+            if not self._once:
+                self._once.append(linearize_trial(self.model, self.model.initial_state(), np.zeros_like(v)))
+            return self._once[0]
+        return linearize_trial(self.model, self.model.initial_state(), v)
+
+    def step(self, model: TrialModel, e_q: np.ndarray) -> np.ndarray:
+        """The input change for the measured link error ``e_q`` (rad, (N, n)); N·m, (N, n)."""
+        raise NotImplementedError
+
+    def next_input(self, past_inputs: Sequence[np.ndarray], past_errors: Sequence[np.ndarray]) -> np.ndarray:
+        """v_{k+1} = v_k + γ·𝒬[Δv], Δv from :meth:`step` on the nominal model (see the class)."""
+        v = past_inputs[0]
+        dv = self.step(self.trial_model(v), past_errors[0][0])
+        if self.q_filter is not None:
+            dv = self.q_filter(dv)
+        return v + self.gain * dv
+
+
+@dataclass
+class NormOptimalILC(ModelBasedILC):
+    """Norm-optimal ILC: Δv minimises ‖e_{k+1}‖²_Wₑ + ‖Δv‖²_Wᵥ on the linearised nominal model.
+
+    Parameters
+    ----------
+    w_dv : ndarray, shape (n,)
+        Input-change weight per joint, 1/(N·m)², > 0. Smaller is faster and less robust.
+    (the rest as :class:`ModelBasedILC`)
+    """
+
+    w_dv: np.ndarray = field(default_factory=lambda: np.array([1e-8, 1e-8]))
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.w_dv = np.broadcast_to(np.asarray(self.w_dv, dtype=float), self.w_e.shape).copy()
+        if not np.all(self.w_dv > 0):
+            raise ConfigError(f"learner.w_dv must be > 0 per joint, got {self.w_dv.tolist()}")
+
+    def step(self, model: TrialModel, e_q: np.ndarray) -> np.ndarray:
+        """(GᵀWₑG + Wᵥ)⁻¹GᵀWₑ e_q by the Riccati recursion of :class:`TrialModel`."""
+        return model.norm_optimal_step(e_q, self.w_e, self.w_dv)
+
+
+@dataclass
+class GradientILC(ModelBasedILC):
+    """Steepest-descent ILC: Δv = β·GᵀWₑ e_k, Gᵀ applied by the adjoint of the linearised model.
+
+    Parameters
+    ----------
+    beta : float or None
+        Step size, (N·m)²/rad² per unit weight; None chooses it by exact line search on the
+        model, β = ‖g‖² / ‖G g‖²_Wₑ with g = GᵀWₑe (the β minimising the predicted error).
+    (the rest as :class:`ModelBasedILC`)
+    """
+
+    beta: float | None = None
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.beta is not None and not self.beta > 0:
+            raise ConfigError(f"learner.beta must be > 0 or null (exact line search), got {self.beta}")
+
+    def step(self, model: TrialModel, e_q: np.ndarray) -> np.ndarray:
+        """β·GᵀWₑ e_q (see the class)."""
+        g = model.adjoint(self.w_e * e_q)
+        if self.beta is not None:
+            return self.beta * g
+        Gg = model.apply(g)
+        denom = float(np.sum(self.w_e * Gg**2))
+        return g * (float(np.sum(g**2)) / denom) if denom > 0 else np.zeros_like(g)

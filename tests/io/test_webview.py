@@ -1,0 +1,72 @@
+"""The default blueprint in the real Rerun web viewer, rendered by headless Chromium.
+
+Each view of the "errors" tab must draw data the moment the recording opens, told from the
+screenshot's pixels: a view draws data when enough of its interior is saturated colour (the
+viridis trial curves, the blue bars); an empty view is white and grey.
+"""
+
+import io
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from flexilc.driver import run_trials
+from flexilc.io import rerun_log, webview
+from flexilc.io.rerun_log import write_recording
+from tests.conftest import setup_for
+
+pytest.importorskip("websocket", reason="websocket-client (the test extra) is not installed")
+if webview.find_chromium() is None:
+    pytest.skip("no Chromium on this machine (Debian's chromium package)", allow_module_level=True)
+
+W, H = 960, 600
+TOP, BOTTOM = 0.09, 0.05  # the viewer's top bar with the tab bar, and the time panel (fractions of H)
+
+
+def view_regions():
+    """Interior (x0, y0, x1, y1) px of the errors tab's views: per joint column, e_q above two bar charts."""
+    y0, y1 = TOP * H, (1 - BOTTOM) * H
+    split = y0 + 0.6 * (y1 - y0)
+    out = {}
+    for j in (1, 2):
+        x0, x1 = (j - 1) * W / 2, j * W / 2
+        out[f"e_q{j}"] = (x0, y0, x1, split)
+        out[f"max{j}"] = (x0, split, (x0 + x1) / 2, y1)
+        out[f"rms{j}"] = ((x0 + x1) / 2, split, x1, y1)
+    return out
+
+
+def coloured_fraction(img, box, margin=0.12):
+    """Share of saturated pixels inside ``box`` shrunk by ``margin`` on every side."""
+    x0, y0, x1, y1 = box
+    dx, dy = margin * (x1 - x0), margin * (y1 - y0)
+    a = img[int(y0 + dy):int(y1 - dy), int(x0 + dx):int(x1 - dx)].astype(float)
+    mx, mn = a.max(axis=2), a.min(axis=2)
+    return float(np.mean((mx > 60) & ((mx - mn) / np.maximum(mx, 1) > 0.35)))
+
+
+def shoot(tmp_path):
+    s = setup_for("learner=third_order")
+    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 5, 0), s.keys)
+    png = webview.screenshot([path], tmp_path / "shot.png", width=W, height=H)
+    return np.asarray(Image.open(io.BytesIO(png.read_bytes())).convert("RGB"))
+
+
+def test_every_view_of_the_default_blueprint_draws_data(tmp_path):
+    img = shoot(tmp_path)
+    assert img.shape == (H, W, 3)
+    fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items()}
+    assert all(f > 0.01 for f in fractions.values()), fractions
+
+
+def test_the_check_fails_for_the_old_wildcard_filter(tmp_path, monkeypatch):
+    """With the pre-fix filter `$origin/*/e_q` (no match in Rerun 0.41) the e_q views are empty."""
+    def old_filter(name, origin, legend, extra=()):
+        return rerun_log.rrb.TimeSeriesView(name=name, origin=origin, contents="$origin/*/e_q")
+
+    monkeypatch.setattr(rerun_log, "_series_view", old_filter)
+    img = shoot(tmp_path)
+    fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items()}
+    assert fractions["e_q1"] < 0.002 and fractions["e_q2"] < 0.002, fractions
+    assert fractions["max1"] > 0.01, fractions  # the bar charts still draw: the check is per view
