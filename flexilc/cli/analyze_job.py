@@ -11,8 +11,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from flexilc.analysis.analyze import analyze
+from flexilc.analysis.any_learner import analyze_any
 from flexilc.cli.progress import progress
 from flexilc.config.build import build_run
+from flexilc.learners import HigherOrderILC
 
 ANALYSIS_FILE = "analysis.json"
 
@@ -40,16 +42,21 @@ def analyze_task(cfg: DictConfig) -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         setup = build_run(cfg)
-    with progress(setup.nominal.grid.n_samples, "lifted Jacobian", cfg.output.progress, unit="sample") as bar:
-        result = analyze(setup, trials=setup.trials, on_sample=lambda j: bar.update())
-    files = frequency_map_figure(result, out_dir) + predicted_vs_simulated_figure(result, out_dir)
+    if isinstance(setup.learner, HigherOrderILC):
+        with progress(setup.nominal.grid.n_samples, "lifted Jacobian", cfg.output.progress, unit="sample") as bar:
+            result = analyze(setup, trials=setup.trials, on_sample=lambda j: bar.update())
+        files = frequency_map_figure(result, out_dir) + predicted_vs_simulated_figure(result, out_dir)
+        eq8 = result["eq8_sum"]
+        numbers = (f"eq. 8 sum = {eq8['value']:.4g} ({'holds' if eq8['holds'] else 'fails'}), "
+                   f"spectral radius = {result['spectral_radius']['value']:.6g}, ")
+    else:
+        result = analyze_any(setup, trials=setup.trials)
+        files = predicted_vs_simulated_figure(result, out_dir)
+        numbers = "linearised nominal model, "
     payload = _jsonable({**result, "figures": files})
     (out_dir / ANALYSIS_FILE).write_text(json.dumps(payload, indent=2) + "\n")
-    eq8 = result["eq8_sum"]
     print(f"flexilc analyze {result['learner']}: {result['verdict']}\n"
-          f"  eq. 8 sum = {eq8['value']:.4g} ({'holds' if eq8['holds'] else 'fails'}), "
-          f"spectral radius = {result['spectral_radius']['value']:.6g}, "
-          f"monotonic bound = {result['monotonic_bound']['value']:.4g}\n"
+          f"  {numbers}monotonic bound = {result['monotonic_bound']['value']:.4g}\n"
           f"  why: {result['reason']}\n"
           f"  -> {out_dir / ANALYSIS_FILE} ({result['timings_s']['total_s']:.1f} s)")
     return payload

@@ -47,15 +47,17 @@ class TrialModel:
     def n_samples(self) -> int:
         return self.Phi.shape[0] + 1
 
+    def state_change(self, dv: np.ndarray) -> np.ndarray:
+        """δx (shape (N, nx)) caused by an input change dv (N·m, shape (N, n)), δx_0 = 0."""
+        N, nx = self.n_samples, self.Phi.shape[1]
+        out = np.zeros((N, nx))
+        for j in range(N - 1):
+            out[j + 1] = self.Phi[j] @ out[j] + self.Gamma[j] @ dv[j]
+        return out
+
     def apply(self, dv: np.ndarray) -> np.ndarray:
         """G·dv: the link-angle change (rad, shape (N, n)) caused by an input change dv (N·m, (N, n))."""
-        N, nx = self.n_samples, self.Phi.shape[1]
-        x = np.zeros(nx)
-        out = np.zeros((N, self.C.shape[0]))
-        for j in range(N - 1):
-            x = self.Phi[j] @ x + self.Gamma[j] @ dv[j]
-            out[j + 1] = self.C @ x
-        return out
+        return self.state_change(dv) @ self.C.T
 
     def adjoint(self, w: np.ndarray) -> np.ndarray:
         """Gᵀ·w by a backward pass, for w of shape (N, n) (per rad); returns shape (N, n) (per N·m)."""

@@ -1,0 +1,101 @@
+"""Convergence check for any learner through the :class:`~flexilc.learners.Learner` interface.
+
+The eq. 7 analysis (lifted companion, spectral radius, frequency map) needs the law's A_i, B_i
+and Q. A learner that is only a ``next_input`` (the model-based laws, a user's ``_target_``
+class) is checked instead on the nominal trial map linearised along the first trial
+(:func:`flexilc.sim.ltv.linearize_trial`): the learner runs against that linear model, which
+predicts e_k = e_1 − G v_k (e_dq from the model's state, e_ddq by differentiating it); the
+prediction is set beside the nonlinear simulation on the nominal plant, and the worst
+one-trial ratio of predicted error norms is the monotonic bound. This says what the linearised,
+nominal model predicts: neither the mismatched plant nor the noise of a scenario.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from flexilc.config.build import RunSetup
+from flexilc.driver import run_trials, trial_errors
+from flexilc.errors import DivergenceError
+from flexilc.scenario import Scenario
+from flexilc.sim.ltv import linearize_trial
+
+BOUND_METHOD = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ with the learner run against the nominal trial map "
+                "linearised along trial 1 (v = 0)")
+
+
+def predicted_errors(setup: RunSetup, trials: int) -> dict:
+    """Errors the linearised nominal model predicts for trials 1…K under the learner.
+
+    Returns
+    -------
+    dict
+        ``norm_e_q`` (K,) the 2-norm over the trial and both joints, rad; ``max_abs_e_q`` (K, n), rad.
+    """
+    loop, learner = setup.nominal, setup.learner
+    x0 = loop.initial_state()
+    N, n = loop.grid.n_samples, loop.n_joints
+    try:
+        model = linearize_trial(loop, x0, np.zeros((N, n)))
+    except ValueError as exc:
+        raise DivergenceError(1, float(loop.grid.t[-1]), str(exc)) from None
+    first = model.trajectory
+    e1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
+    vs, es, norms, max_abs = [], [], [], []
+    v = np.zeros((N, n))
+    for _ in range(trials):
+        dx = model.state_change(v)
+        ddq = np.gradient(dx[:, n:2 * n], loop.grid.dt, axis=0)
+        e = e1 - np.stack([dx[:, :n], dx[:, n:2 * n], ddq])
+        norms.append(float(np.linalg.norm(e[0])))
+        max_abs.append(np.abs(e[0]).max(axis=0))
+        vs.insert(0, v)
+        es.insert(0, e)
+        del vs[learner.order:], es[learner.order:]
+        v = learner.next_input(vs, es)
+    return {"norm_e_q": np.array(norms), "max_abs_e_q": np.array(max_abs)}
+
+
+def analyze_any(setup: RunSetup, trials: int = 30) -> dict:
+    """Predicted against simulated error norms and a verdict, for any learner; JSON-ready dict
+    in the layout of :func:`flexilc.analysis.analyze.analyze` (eq. 8, ρ and the frequency map
+    are ``null``: they are defined for eq. 7 only)."""
+    t0 = time.perf_counter()
+    predicted = predicted_errors(setup, trials)
+    simulated = run_trials(setup.nominal, setup.learner, Scenario(name="nominal"), trials, seed=0)
+    sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)
+    pred = predicted["norm_e_q"]
+    ratios = pred[1:] / pred[:-1]
+    bound = float(ratios.max()) if ratios.size else float("nan")
+    if not np.all(np.isfinite(pred)) or pred[-1] >= pred[0]:
+        label, reason = "does not converge", (f"the predicted error norm goes from {pred[0]:.4g} to {pred[-1]:.4g} rad "
+                                              f"in {trials} trials")
+    elif bound < 1.0:
+        label, reason = "converges monotonically", (
+            f"every predicted trial lowers ‖e_q‖₂ (worst ratio {bound:.4g} < 1), from {pred[0]:.4g} to {pred[-1]:.3g} rad "
+            f"in {trials} trials; linearised nominal model, not a proof for the nonlinear or mismatched plant")
+    else:
+        k = int(np.argmax(ratios)) + 1
+        label, reason = "converges asymptotically with transient growth", (
+            f"the predicted ‖e_q‖₂ falls from {pred[0]:.4g} to {pred[-1]:.3g} rad but grows from trial {k} to {k + 1} "
+            f"(ratio {bound:.4g})")
+    K = simulated.n_trials
+    gap = np.abs(pred[:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
+    return {
+        "learner": setup.keys["learner"], "order": setup.learner.order,
+        "verdict": label, "reason": reason,
+        "eq8_sum": None,
+        "spectral_radius": {"value": None, "method": "defined for the eq. 7 law only"},
+        "monotonic_bound": {"value": bound, "method": BOUND_METHOD},
+        "frequency_map": None,
+        "trials": {
+            "predicted_norm_e_q": pred.tolist(), "simulated_norm_e_q": sim_norm.tolist(),
+            "predicted_max_abs_e_q": predicted["max_abs_e_q"].tolist(),
+            "simulated_max_abs_e_q": simulated.max_abs("e_q").tolist(),
+            "simulated_status": simulated.status,
+            "max_relative_gap": float(gap.max()) if K else None},
+        "timings_s": {"total_s": round(time.perf_counter() - t0, 3)},
+        "_arrays": {"predicted": pred, "simulated": sim_norm},
+    }

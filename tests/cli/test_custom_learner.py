@@ -1,0 +1,53 @@
+"""A learner written outside flexilc, named by `_target_`, runs through `run` and `analyze`."""
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+class PTypeOnAngle:
+    """v_{k+1} = v_k + gain·e_q,k: the smallest learner; it takes (and keeps) the nominal model."""
+
+    def __init__(self, gain: float, model=None):
+        self.order = 1
+        self.gain = gain
+        self.model = model
+
+    def next_input(self, past_inputs, past_errors):
+        assert self.model is not None and self.model.n_joints == 2
+        return past_inputs[0] + self.gain * past_errors[0][0]
+
+
+def flexilc(*args, cwd):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run(["flexilc", *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env)
+
+
+TARGET = ["learner._target_=tests.cli.test_custom_learner.PTypeOnAngle", "+learner.params.gain=3.0",
+          "learner.name=p_type", "trials=3", "output.rerun=false", "output.progress=never"]
+
+
+def test_outside_learner_runs_through_run_and_analyze(tmp_path):
+    res = flexilc("run", *TARGET, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    df = pd.read_parquet(tmp_path / "run" / "errors.parquet")
+    for k in (1, 2):  # v_{k+1} = v_k + 3 e_q,k, read back from the file
+        a, b = (df[df.trial == i].sort_values(["k", "joint"]) for i in (k, k + 1))
+        np.testing.assert_allclose(b.v.to_numpy(), a.v.to_numpy() + 3.0 * a.e_q.to_numpy(), atol=1e-12)
+    res = flexilc("analyze", *TARGET, f"hydra.run.dir={tmp_path / 'an'}", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    out = json.loads((tmp_path / "an" / "analysis.json").read_text())
+    assert out["learner"] == "p_type" and len(out["trials"]["predicted_norm_e_q"]) == 3
+    assert out["verdict"] in ("converges monotonically", "converges asymptotically with transient growth",
+                              "does not converge")
+
+
+def test_a_target_that_cannot_be_imported_is_one_line(tmp_path):
+    res = flexilc("run", "learner._target_=no.such.Learner", f"hydra.run.dir={tmp_path}", cwd=tmp_path)
+    assert res.returncode == 2 and "learner._target_" in res.stderr and len(res.stderr.strip().splitlines()) == 1
