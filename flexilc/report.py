@@ -59,6 +59,40 @@ def where_error_sits(run: SavedRun, window: tuple[float, float]) -> str:
     return "; ".join(parts)
 
 
+START_S, KINK_HALF_WIDTH_S = 0.1, 0.05
+
+
+def _cause(t: float, kink_s: float, delta: list[float]) -> str:
+    """What forces an error peak at time ``t`` (s) of the paper's reference, with initial error ``delta`` (rad)."""
+    step = "the reference starts with a step in acceleration that the elastic arm at rest cannot follow at once"
+    if t <= START_S:
+        if any(delta):
+            return f"the start: no input changes x(0), so the initial error δ = {list(delta)} rad stays, and {step}"
+        return f"the start: {step}"
+    if abs(t - kink_s) <= KINK_HALF_WIDTH_S:
+        return f"the reference kink at t = {kink_s:g} s (a jump of about 1e-3 rad in position that no input can follow)"
+    return "error content the learner has not (yet) learned"
+
+
+def best_learner_lines(runs: list[SavedRun], kink_s: float) -> list[str]:
+    """Per scenario: the learner with the lowest last-trial max|e_q|, where that error sits, and why."""
+    lines = []
+    for scenario in sorted({r.scenario for r in runs}):
+        group = [r for r in runs if r.scenario == scenario and len(max_err(r))]
+        best = min(group, key=lambda r: max_err(r)[-1])
+        df = best.errors
+        last = df[df.trial == df.trial.max()]
+        parts = []
+        for joint, g in last.groupby("joint"):
+            i = int(np.argmax(np.abs(g.e_q.to_numpy())))
+            t = float(g.t.iloc[i])
+            delta = list(best.config().scenario.delta)
+            parts.append(f"joint {joint}: {abs(g.e_q.iloc[i]):.2g} rad at t = {t:.3f} s, forced by {_cause(t, kink_s, delta)}")
+        lines.append(f"- `{scenario}`: `{best.learner}`, max|e_q| = {max_err(best)[-1]:.3g} rad at trial "
+                     f"{len(max_err(best))}; " + "; ".join(parts))
+    return lines
+
+
 def family_claims(family: str, runs: dict[tuple[str, str], SavedRun], pair: list[str], threshold: float) -> list[Claim]:
     first, third = pair
 
@@ -71,11 +105,11 @@ def family_claims(family: str, runs: dict[tuple[str, str], SavedRun], pair: list
     if f and t:
         ef, et = max_err(f), max_err(t)
         K = min(len(ef), len(et))
-        smaller = et[K - 1] < ef[K - 1]
+        same = abs(et[K - 1] - ef[K - 1]) <= 1e-3 * ef[K - 1]
+        smaller = et[K - 1] < ef[K - 1] and not same
         converging = ef[K - 1] < ef[0] and et[K - 1] < et[0]
         verdict = (HOLDS if smaller and converging else
                    CONDITIONAL if smaller else FAILS)
-        same = abs(et[K - 1] - ef[K - 1]) <= 1e-3 * ef[K - 1]
         note = ("" if not converging else
                 "; both end at the same error: the fixed point of eq. 7 depends only on ΣA_i, ΣB_i and Q, "
                 "which the two orders share" if same else "")
@@ -149,6 +183,8 @@ def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[s
         lines += [f"Wall time: {wall_s:.1f} s for {len(runs)} runs, figures and this report.", ""]
     lines += ["| claim of the paper | measured in this run | verdict |", "| --- | --- | --- |"]
     lines += [f"| {_cell(c.claim)} | {_cell(c.measured)} | **{c.verdict}** |" for c in claims]
+    lines += ["", "## The best learner per scenario, and what its remaining error is", ""]
+    lines += best_learner_lines(runs, window[0])
     lines += ["", "## Where the remaining error sits (last trial)", ""]
     for r in runs:
         lines.append(f"- `{r.learner}` / `{r.scenario}`: {where_error_sits(r, window)}")

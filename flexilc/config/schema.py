@@ -148,6 +148,7 @@ def register() -> None:
 class ReproduceConfig:
     """conf/reproduce.yaml: what ``flexilc reproduce`` compares and how it judges."""
     families: dict[str, list[str]] = field(default_factory=dict)
+    also_shown: dict[str, list[str]] = field(default_factory=dict)
     scenarios: list[str] = field(default_factory=list)
     shown_trials: list[int] = field(default_factory=lambda: [1, 2, 5, 10, 20, 30])
     threshold_rad: float = 0.08

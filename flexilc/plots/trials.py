@@ -55,7 +55,7 @@ def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[s
         for ax in axes:
             ax.set_xlabel("trial k")
         fig.suptitle(f"convergence — {runs[0].scenario}")
-        axes[0].legend(loc="best")
+        fig.legend(loc="outside right upper")
         return save(fig, out_dir, stem)
 
 
@@ -75,4 +75,7 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
                 continue
             files += error_time_figure(group, trials, out_dir, f"errors_{scenario}_{name}")
             files += convergence_figure(group, out_dir, f"convergence_{scenario}_{name}")
+        shown = [group for group in groups.values() if group]
+        if len(shown) > 1:  # every learner of the scenario on one log axis
+            files += convergence_figure([run for group in shown for run in group], out_dir, f"convergence_{scenario}_all")
     return [f for f in files if f.endswith(".png")] + [f for f in files if f.endswith(".pdf")]

@@ -20,7 +20,7 @@ def reproduced(tmp_path_factory):
     return out, res.stdout
 
 
-def test_reproduce_writes_report_figures_and_twelve_runs(reproduced):
+def test_reproduce_writes_report_figures_and_eighteen_runs(reproduced):
     out, stdout = reproduced
     report = (out / "report.md").read_text()
     rows = [line for line in report.splitlines() if line.startswith("| [") or line.startswith("| eq. 8")]
@@ -28,10 +28,14 @@ def test_reproduce_writes_report_figures_and_twelve_runs(reproduced):
     for row in rows:
         assert any(v in row for v in ("**holds**", "**does not hold**", "**holds only under stated conditions**"))
     assert "eq. 8" in report and "Where the remaining error sits" in report
+    best = report.split("## The best learner per scenario")[1].split("##")[0]
+    assert "`nominal`: `norm_optimal`" in best and "reference kink" in best
     runs = [p for p in (out / "runs").iterdir() if p.is_dir()]
-    assert len(runs) == 12
+    assert len(runs) == 18  # 3 scenarios x (2 paper + 2 pd_q + 2 model-based learners)
     pngs = sorted(p.name for p in (out / "figures").glob("*.png"))
-    assert len(pngs) == 12 and len(list((out / "figures").glob("*.pdf"))) == 12
+    # per scenario: errors and convergence for 3 groups, and one convergence plot of every learner
+    assert len(pngs) == 21 and len(list((out / "figures").glob("*.pdf"))) == 21
+    assert {f"convergence_{s}_all.png" for s in ("nominal", "initial_error", "disturbance")} <= set(pngs)
     for png in pngs:
         assert f"figures/{png}" in report
     assert "report ->" in stdout

@@ -1,0 +1,5 @@
+# @package _global_
+# Paper section 6.2, initial-state error δ = (0.002, 0.002) rad: norm_optimal, flexilc's model-based learner on the nominal model (not from the paper).
+defaults:
+  - override /scenario: initial_error
+  - override /learner: norm_optimal
