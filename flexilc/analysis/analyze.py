@@ -8,7 +8,6 @@ norms that 30 (``trials``) nonlinear trials give, into one verdict.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 
 import numpy as np
 
@@ -59,11 +58,8 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
 
 
 def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
-            configurations: dict[str, np.ndarray] | None = None,
-            on_sample: Callable[[int], None] | None = None) -> dict:
-    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures.
-
-    ``on_sample(j)`` is called as the lifted Jacobian finishes input sample j (progress)."""
+            configurations: dict[str, np.ndarray] | None = None) -> dict:
+    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures."""
     loop, learner = setup.nominal, setup.learner
     timings = {}
     t0 = time.perf_counter()
@@ -78,7 +74,7 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
                               "the closed loop leaves the admissible set without learning input; "
                               "there is no trajectory to linearise along (is the feedback stabilising?)")
     t1 = time.perf_counter()
-    model = lifted_model(loop, learner, x0, v0, on_sample=on_sample)
+    model = lifted_model(loop, learner, x0, v0)
     timings["lifted_jacobian_s"] = time.perf_counter() - t1
     maps = OneTrialMaps(learner, model)
     t1 = time.perf_counter()

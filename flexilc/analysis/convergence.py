@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, eigs, svds
 
-from flexilc.analysis.lifted import LiftedModel, OneTrialMaps
+from flexilc.analysis.lifted import LiftedModel, LTVLifted, OneTrialMaps
 from flexilc.learners import HigherOrderILC
 
 
@@ -76,7 +76,7 @@ def one_trial_norm(maps: OneTrialMaps) -> float:
                       random_state=np.random.default_rng(0))[0])
 
 
-def predict_errors(learner: HigherOrderILC, model: LiftedModel, eps_1: np.ndarray, e_q_1: np.ndarray,
+def predict_errors(learner: HigherOrderILC, model: LiftedModel | LTVLifted, eps_1: np.ndarray, e_q_1: np.ndarray,
                    trials: int) -> dict:
     """Error norms that the linear model predicts for trials 1…K.
 
@@ -97,8 +97,8 @@ def predict_errors(learner: HigherOrderILC, model: LiftedModel, eps_1: np.ndarra
     vs, epss, max_abs, norm_q, norm_eps = [], [], [], [], []
     v = np.zeros((N, n))
     for _ in range(trials):
-        eps = eps_1 - (model.H @ v.ravel()).reshape(N, n)
-        e_q = e_q_1 - (model.G_q @ v.ravel()).reshape(N, n)
+        eps = eps_1 - model.H_mv(v.ravel()).reshape(N, n)
+        e_q = e_q_1 - model.Gq_mv(v.ravel()).reshape(N, n)
         max_abs.append(np.abs(e_q).max(axis=0))
         norm_q.append(float(np.linalg.norm(e_q)))
         norm_eps.append(float(np.linalg.norm(eps)))

@@ -8,14 +8,15 @@ of the learner's error channel with respect to the sampled learning input,
 
     H = ∂ε/∂v  (N·n × N·n),   ε = lead-shifted (w_q e_q + w_dq e_dq + w_ddq e_ddq),
 
-is computed by central differences through the compiled kernel, column by column, with
-the full coupling between joints. The law of eq. 7 then acts on the input error
-δv_k = v_k − v_∞ as δv_{k+1} = Σ_i M_i δv_{k+1−i} with M_i = 𝒬 (A_i − B_i H).
+comes from the LTV linearisation of the RK4 trial map (:mod:`flexilc.sim.ltv`, the same one
+the model-based learners use) and is applied by forward and adjoint recursions, never formed
+(:class:`LTVLifted`). :class:`LiftedModel` holds dense matrices, for small analytic cases.
+The law of eq. 7 then acts on the input error δv_k = v_k − v_∞ as
+δv_{k+1} = Σ_i M_i δv_{k+1−i} with M_i = 𝒬 (A_i − B_i H).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,11 +25,12 @@ from flexilc.errors import DivergenceError
 from flexilc.learners import HigherOrderILC
 from flexilc.learners.higher_order import shift_lead
 from flexilc.sim import ClosedLoop
+from flexilc.sim.ltv import TrialModel, linearize_trial
 
 
 @dataclass
 class LiftedModel:
-    """Lifted Jacobians along one trajectory.
+    """Dense lifted Jacobians (small cases and tests).
 
     Attributes
     ----------
@@ -52,51 +54,95 @@ class LiftedModel:
     def n_samples(self) -> int:
         return self.size // self.n
 
+    def H_mv(self, x: np.ndarray) -> np.ndarray:
+        """H x for a lifted vector x (length N·n)."""
+        return self.H @ x
 
-def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: np.ndarray,
-                 h: float = 1e-2, on_sample: Callable[[int], None] | None = None) -> LiftedModel:
-    """Central-difference lifted Jacobians of q and of the learner's channel ε around (x0, v).
+    def H_rmv(self, y: np.ndarray) -> np.ndarray:
+        """Hᵀ y."""
+        return self.H.T @ y
 
-    Parameters
-    ----------
-    loop : ClosedLoop
-        Plant under feedback (the nominal model for a design check).
-    learner : HigherOrderILC
-        Supplies the error channel weights and the lead.
-    x0 : ndarray, shape (4n,)
-        Initial state of the trajectory.
-    v : ndarray, shape (N, n)
-        Learning input of the trajectory, N·m.
-    h : float
-        Perturbation of one input sample, N·m.
-    on_sample : callable, optional
-        Called with j after the columns of input sample j are done (progress).
+    def Gq_mv(self, x: np.ndarray) -> np.ndarray:
+        """G_q x."""
+        return self.G_q @ x
+
+    def is_causal(self, tol: float = 0.0) -> bool:
+        """True when H is block lower triangular in time."""
+        N, n = self.n_samples, self.n
+        upper = np.triu(np.abs(self.H.reshape(N, n, N, n)).max(axis=(1, 3)), k=1)
+        return bool(upper.max() <= tol)
+
+    def diagonal_blocks(self) -> np.ndarray:
+        """H_jj, the n × n diagonal time blocks of H; shape (N, n, n)."""
+        N, n = self.n_samples, self.n
+        H = self.H.reshape(N, n, N, n)
+        return np.stack([H[j, :, j, :] for j in range(N)])
+
+
+class LTVLifted:
+    """H and G_q of a learner's channel as operators on the LTV model of one trial.
+
+    ε_j = w_q δq_j + w_dq δdq_j + w_ddq δddq_j, shifted by the lead, where δq, δdq are rows of
+    δx and δddq_j = ddq_x[j] δx_j + ddq_v[j] δv_j; each product costs O(N) time and memory.
     """
-    N, n = v.shape
-    w_q, w_dq, w_ddq = learner.error.weights
-    Gq_t = np.empty((N * n, N * n))   # row = input index, column = output index (transposed)
-    H_t = np.empty((N * n, N * n))
-    v_pert = v.astype(float).copy()
-    for j in range(N):
-        for i in range(n):
-            v_pert[j, i] = v[j, i] + h
-            plus = loop.simulate(x0, v_pert)
-            v_pert[j, i] = v[j, i] - h
-            minus = loop.simulate(x0, v_pert)
-            v_pert[j, i] = v[j, i]
-            if not (plus.ok and minus.ok):
-                bad = plus.bad_sample if not plus.ok else minus.bad_sample
-                raise DivergenceError(1, float(loop.grid.t[bad]), f"perturbing input sample {j} by ±{h} N·m "
-                                      "left the admissible set; the trajectory is too close to the bound to linearise")
-            dq = (plus.x[:, :n] - minus.x[:, :n]) / (2 * h)
-            ddq_rate = (plus.x[:, n:2 * n] - minus.x[:, n:2 * n]) / (2 * h)
-            dddq = (plus.ddq - minus.ddq) / (2 * h)
-            Gq_t[j * n + i] = dq.ravel()
-            # ε = w·(desired − measured): its sensitivity is minus the signals' sensitivity
-            H_t[j * n + i] = shift_lead(w_q * dq + w_dq * ddq_rate + w_ddq * dddq, learner.lead).ravel()
-        if on_sample is not None:
-            on_sample(j)
-    return LiftedModel(G_q=Gq_t.T, H=H_t.T, n=n)
+
+    def __init__(self, model: TrialModel, weights: np.ndarray, lead: int):
+        self.model, self.lead = model, int(lead)
+        N, nx = model.n_samples, model.Phi.shape[1]
+        self.n = n = model.C.shape[0]
+        w_q, w_dq, w_ddq = weights
+        out = np.zeros((N, n, nx))
+        out[:, :, :n] += w_q * np.eye(n)
+        out[:, :, n:2 * n] += w_dq * np.eye(n)
+        self.C_eps = out + w_ddq * model.ddq_x          # (N, n, nx)
+        self.D_eps = w_ddq * model.ddq_v                # (N, n, n)
+        self.C_q = np.ascontiguousarray(np.broadcast_to(model.C, (N, n, nx)))
+
+    @property
+    def n_samples(self) -> int:
+        return self.model.n_samples
+
+    @property
+    def size(self) -> int:
+        return self.n_samples * self.n
+
+    def _unshift(self, y: np.ndarray) -> np.ndarray:
+        """Transpose of the lead shift (N, n)."""
+        if self.lead == 0:
+            return y
+        out = np.zeros_like(y)
+        out[self.lead:] = y[:-self.lead]
+        return out
+
+    def H_mv(self, x: np.ndarray) -> np.ndarray:
+        dv = x.reshape(-1, self.n)
+        dx = self.model.state_change(dv)
+        eps = np.einsum("jab,jb->ja", self.C_eps, dx) + np.einsum("jab,jb->ja", self.D_eps, dv)
+        return shift_lead(eps, self.lead).ravel()
+
+    def H_rmv(self, y: np.ndarray) -> np.ndarray:
+        w = self._unshift(y.reshape(-1, self.n))
+        return (self.model.output_adjoint(self.C_eps, w) + np.einsum("jba,jb->ja", self.D_eps, w)).ravel()
+
+    def Gq_mv(self, x: np.ndarray) -> np.ndarray:
+        return self.model.apply(x.reshape(-1, self.n)).ravel()
+
+    def is_causal(self, tol: float = 0.0) -> bool:
+        """δx_j depends on v_0 … v_{j−1} only, so H is block lower triangular unless a lead shifts it."""
+        return self.lead == 0
+
+    def diagonal_blocks(self) -> np.ndarray:
+        """H_jj = w_ddq ∂ddq_j/∂v_j (lead 0); shape (N, n, n)."""
+        return self.D_eps.copy()
+
+
+def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: np.ndarray) -> LTVLifted:
+    """The learner's lifted channel along the trial of ``loop`` from ``x0`` under ``v`` (N·m, (N, n))."""
+    try:
+        model = linearize_trial(loop, x0, v)
+    except ValueError as exc:
+        raise DivergenceError(1, float(loop.grid.t[-1]), str(exc)) from None
+    return LTVLifted(model, learner.error.weights, learner.lead)
 
 
 def q_filter_matrix(learner: HigherOrderILC, N: int) -> np.ndarray | None:
@@ -113,40 +159,34 @@ class OneTrialMaps:
     length N·n (time-major).
     """
 
-    def __init__(self, learner: HigherOrderILC, model: LiftedModel):
+    def __init__(self, learner: HigherOrderILC, model: LiftedModel | LTVLifted):
         self.learner, self.model = learner, model
         self.Q = q_filter_matrix(learner, model.n_samples)
+        self._Qt = None if self.Q is None else np.ascontiguousarray(self.Q.T)
 
     def _q(self, x: np.ndarray, transpose: bool = False) -> np.ndarray:
+        """𝒬 x by the learner's own filter (O(N)); 𝒬ᵀ x by its matrix (the edges make 𝒬 non-symmetric)."""
         if self.Q is None:
             return x
         X = x.reshape(-1, self.model.n)
-        return ((self.Q.T if transpose else self.Q) @ X).ravel()
+        return (self._Qt @ X if transpose else self.learner.q_filter(X)).ravel()
 
     def _diag(self, gains: np.ndarray, x: np.ndarray) -> np.ndarray:
         return (x.reshape(-1, self.model.n) * gains).ravel()
 
     def apply(self, i: int, x: np.ndarray) -> np.ndarray:
         A, B = self.learner.A[i], self.learner.B[i]
-        return self._q(self._diag(A, x) - self._diag(B, self.model.H @ x))
+        return self._q(self._diag(A, x) - self._diag(B, self.model.H_mv(x)))
 
     def apply_t(self, i: int, y: np.ndarray) -> np.ndarray:
         A, B = self.learner.A[i], self.learner.B[i]
         z = self._q(y, transpose=True)
-        return self._diag(A, z) - self.model.H.T @ self._diag(B, z)
+        return self._diag(A, z) - self.model.H_rmv(self._diag(B, z))
 
     def is_causal(self, tol: float = 0.0) -> bool:
         """True when every M_i is block lower triangular in time (no Q-filter, H causal)."""
-        if self.Q is not None:
-            return False
-        n = self.model.n
-        N = self.model.n_samples
-        H = self.model.H.reshape(N, n, N, n)
-        upper = np.triu(np.abs(H).max(axis=(1, 3)), k=1)
-        return bool(upper.max() <= tol)
+        return self.Q is None and self.model.is_causal(tol)
 
     def diagonal_blocks(self) -> np.ndarray:
         """H_jj, the n × n diagonal time blocks of H; shape (N, n, n)."""
-        n, N = self.model.n, self.model.n_samples
-        H = self.model.H.reshape(N, n, N, n)
-        return np.stack([H[j, :, j, :] for j in range(N)])
+        return self.model.diagonal_blocks()

@@ -12,7 +12,6 @@ from omegaconf import DictConfig
 
 from flexilc.analysis.analyze import analyze
 from flexilc.analysis.any_learner import analyze_any
-from flexilc.cli.progress import progress
 from flexilc.config.build import build_run
 from flexilc.learners import HigherOrderILC
 
@@ -43,8 +42,7 @@ def analyze_task(cfg: DictConfig) -> dict:
         warnings.simplefilter("ignore")
         setup = build_run(cfg)
     if isinstance(setup.learner, HigherOrderILC):
-        with progress(setup.nominal.grid.n_samples, "lifted Jacobian", cfg.output.progress, unit="sample") as bar:
-            result = analyze(setup, trials=setup.trials, on_sample=lambda j: bar.update())
+        result = analyze(setup, trials=setup.trials)
         files = frequency_map_figure(result, out_dir) + predicted_vs_simulated_figure(result, out_dir)
         eq8 = result["eq8_sum"]
         numbers = (f"eq. 8 sum = {eq8['value']:.4g} ({'holds' if eq8['holds'] else 'fails'}), "

@@ -182,3 +182,94 @@ def rk4_step_jacobians(p, fb, ref_p, X, v, dt, h, PHI, GAM):
             vj[0, c] = v[j, c]
             for m in range(nx):
                 GAM[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
+
+
+@njit(cache=True, error_model="numpy")
+def accel_jacobians(p, fb, ref_p, X, v, dt, h, DDQX, DDQV):
+    """Jacobians of the measured link acceleration ddq_j = a(t_j, x_j, v_j) along a trial.
+
+    Parameters
+    ----------
+    p, fb, ref_p, X, v, dt, h
+        As in :func:`rk4_step_jacobians`.
+    DDQX : ndarray, shape (N, n, 4n)
+        Filled with ∂ddq_j/∂x_j.
+    DDQV : ndarray, shape (N, n, n)
+        Filled with ∂ddq_j/∂v_j (zero for the reduced elastic model, whose link does not feel u).
+    """
+    N, n = v.shape
+    nx = X.shape[1]
+    dx, u, ddq, ddth = np.empty(nx), np.empty(n), np.empty(n), np.empty(n)
+    qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
+    plus, xp, vj = np.empty(n), np.empty(nx), np.empty((1, n))
+    for j in range(N):
+        t = j * dt
+        for i in range(n):
+            vj[0, i] = v[j, i]
+        for m in range(nx):
+            xp[m] = X[j, m]
+        for c in range(nx + n):
+            for sign in (1.0, -1.0):
+                if c < nx:
+                    xp[c] = X[j, c] + sign * h
+                else:
+                    vj[0, c - nx] = v[j, c - nx] + sign * h
+                _closed_loop(p, fb, ref_p, t, xp, vj, 0, dx, u, ddq, ddth, qd, dqd, ddqd)
+                if sign > 0:
+                    for i in range(n):
+                        plus[i] = ddq[i]
+                else:
+                    for i in range(n):
+                        if c < nx:
+                            DDQX[j, i, c] = (plus[i] - ddq[i]) / (2.0 * h)
+                        else:
+                            DDQV[j, i, c - nx] = (plus[i] - ddq[i]) / (2.0 * h)
+            if c < nx:
+                xp[c] = X[j, c]
+            else:
+                vj[0, c - nx] = v[j, c - nx]
+
+
+@njit(cache=True)
+def ltv_forward(Phi, Gam, dv, out):
+    """δx_{j+1} = Φ_j δx_j + Γ_j dv_j from δx_0 = 0; fills ``out`` (N, nx)."""
+    N, nx = out.shape
+    for m in range(nx):
+        out[0, m] = 0.0
+    for j in range(N - 1):
+        for a in range(nx):
+            s = 0.0
+            for b in range(nx):
+                s += Phi[j, a, b] * out[j, b]
+            for c in range(dv.shape[1]):
+                s += Gam[j, a, c] * dv[j, c]
+            out[j + 1, a] = s
+
+
+@njit(cache=True)
+def ltv_adjoint(Phi, Gam, Cj, w, out):
+    """Adjoint of y_j = C_j δx_j (δx from :func:`ltv_forward`): out_i = Γ_iᵀ λ_{i+1},
+    λ_j = C_jᵀ w_j + Φ_jᵀ λ_{j+1}; ``Cj`` (N, m, nx), ``w`` (N, m), ``out`` (N, n)."""
+    N, m = w.shape
+    nx = Phi.shape[1]
+    lam = np.zeros(nx)
+    new = np.empty(nx)
+    n = Gam.shape[2]
+    for c in range(n):
+        out[N - 1, c] = 0.0
+    for j in range(N - 1, 0, -1):
+        for a in range(nx):
+            s = 0.0
+            for r in range(m):
+                s += Cj[j, r, a] * w[j, r]
+            if j < N - 1:
+                for b in range(nx):
+                    s += Phi[j, b, a] * lam[b]
+            new[a] = s
+        for a in range(nx):
+            lam[a] = new[a]
+        for c in range(n):
+            s = 0.0
+            for a in range(nx):
+                s += Gam[j - 1, a, c] * lam[a]
+            out[j - 1, c] = s

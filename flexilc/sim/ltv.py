@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexilc.sim.kernel import rk4_step_jacobians
+from flexilc.sim.kernel import accel_jacobians, ltv_adjoint, ltv_forward, rk4_step_jacobians
 from flexilc.sim.trial import ClosedLoop, TrialResult
 
 
@@ -36,12 +36,16 @@ class TrialModel:
         Output map δq = C δx (link angles).
     trajectory : TrialResult
         The trial it was linearised along.
+    ddq_x, ddq_v : ndarray, shapes (N, n, nx) and (N, n, n), optional
+        Jacobians of the measured link acceleration, δddq_j = ddq_x[j] δx_j + ddq_v[j] δv_j.
     """
 
     Phi: np.ndarray
     Gamma: np.ndarray
     C: np.ndarray
     trajectory: TrialResult
+    ddq_x: np.ndarray | None = None
+    ddq_v: np.ndarray | None = None
 
     @property
     def n_samples(self) -> int:
@@ -49,10 +53,15 @@ class TrialModel:
 
     def state_change(self, dv: np.ndarray) -> np.ndarray:
         """δx (shape (N, nx)) caused by an input change dv (N·m, shape (N, n)), δx_0 = 0."""
-        N, nx = self.n_samples, self.Phi.shape[1]
-        out = np.zeros((N, nx))
-        for j in range(N - 1):
-            out[j + 1] = self.Phi[j] @ out[j] + self.Gamma[j] @ dv[j]
+        out = np.empty((self.n_samples, self.Phi.shape[1]))
+        ltv_forward(self.Phi, self.Gamma, np.ascontiguousarray(dv, dtype=np.float64), out)
+        return out
+
+    def output_adjoint(self, C_j: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Transpose of dv ↦ (C_j δx_j)_j for time-varying output maps ``C_j`` (N, m, nx) and
+        ``w`` (N, m); returns shape (N, n)."""
+        out = np.empty((self.n_samples, self.Gamma.shape[2]))
+        ltv_adjoint(self.Phi, self.Gamma, np.ascontiguousarray(C_j), np.ascontiguousarray(w, dtype=np.float64), out)
         return out
 
     def apply(self, dv: np.ndarray) -> np.ndarray:
@@ -115,7 +124,7 @@ class TrialModel:
         return dv
 
 
-def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 1e-6) -> TrialModel:
+def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 3e-4) -> TrialModel:
     """Simulate ``loop`` from ``x0`` under ``v`` (N·m, (N, n)) and linearise the trial map along it.
 
     Raises
@@ -131,7 +140,10 @@ def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 
     nx = result.x.shape[1]
     Phi, Gamma = np.empty((N - 1, nx, nx)), np.empty((N - 1, nx, n))
     p, fb, ref_p = loop.kernel_args
-    rk4_step_jacobians(p, fb, ref_p, result.x, np.ascontiguousarray(v, dtype=np.float64), loop.grid.dt, h, Phi, Gamma)
+    v = np.ascontiguousarray(v, dtype=np.float64)
+    rk4_step_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, Phi, Gamma)
+    ddq_x, ddq_v = np.empty((N, n, nx)), np.empty((N, n, n))
+    accel_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, ddq_x, ddq_v)
     C = np.zeros((n, nx))
     C[:, :n] = np.eye(n)
-    return TrialModel(Phi=Phi, Gamma=Gamma, C=C, trajectory=result)
+    return TrialModel(Phi=Phi, Gamma=Gamma, C=C, trajectory=result, ddq_x=ddq_x, ddq_v=ddq_v)
