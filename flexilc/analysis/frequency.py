@@ -11,7 +11,10 @@ the spectral radius of the block companion of the a_i(ω); for p = 1 and one joi
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from scipy.optimize import brentq, minimize_scalar
 
 from flexilc.analysis.convergence import recursion_blocks, small_companion
 from flexilc.analysis.linearize import linearize, link_response
@@ -53,18 +56,44 @@ def transient_growth(learner: HigherOrderILC, H: np.ndarray, Q: np.ndarray, tria
     return worst
 
 
-def unstable_bands(omega: np.ndarray, factor: np.ndarray) -> list[tuple[float, float]]:
-    """Contiguous frequency intervals (rad/s) where the factor is ≥ 1."""
+def unstable_bands(omega: np.ndarray, factor: np.ndarray,
+                   factor_at: Callable[[float], float] | None = None) -> list[tuple[float, float]]:
+    """Contiguous frequency intervals (rad/s) where the factor is ≥ 1.
+
+    With ``factor_at`` (the factor at one frequency), each edge that lies between two grid
+    points is refined to the crossing of 1 by Brent's method; edges at the ends of the grid stay.
+    """
     bad = factor >= 1.0
+
+    def edge(k_out: int, k_in: int) -> float:
+        if factor_at is None:
+            return float(omega[k_in])
+        return float(brentq(lambda w: factor_at(w) - 1.0, omega[min(k_out, k_in)], omega[max(k_out, k_in)],
+                            xtol=1e-9, rtol=1e-12))
+
     bands, start = [], None
     for k, b in enumerate(bad):
         if b and start is None:
             start = k
         if start is not None and (not b or k == len(bad) - 1):
             stop = k if b else k - 1
-            bands.append((float(omega[start]), float(omega[stop])))
+            lo = edge(start - 1, start) if start > 0 else float(omega[start])
+            hi = edge(stop + 1, stop) if stop < len(bad) - 1 else float(omega[stop])
+            bands.append((lo, hi))
             start = None
     return bands
+
+
+def refined_peak(omega: np.ndarray, factor: np.ndarray, factor_at: Callable[[float], float]) -> tuple[float, float]:
+    """(ω, factor) of the largest factor, refined between the grid neighbours of the grid maximum."""
+    k = int(np.argmax(factor))
+    lo, hi = np.log(omega[max(k - 1, 0)]), np.log(omega[min(k + 1, len(omega) - 1)])
+    if hi <= lo:
+        return float(omega[k]), float(factor[k])
+    res = minimize_scalar(lambda x: -factor_at(np.exp(x)), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-10})
+    w, f = float(np.exp(res.x)), float(-res.fun)
+    return (w, f) if f >= factor[k] else (float(omega[k]), float(factor[k]))
 
 
 def reference_energy_band(loop: ClosedLoop, fraction: float = 0.99) -> float:
@@ -81,8 +110,9 @@ def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dic
                   omega: np.ndarray, trials: int) -> dict:
     """Convergence factor per frequency at each configuration.
 
-    Returns, per configuration name, ``q`` (rad), ``factor`` (W,), ``max``, ``omega_at_max``,
-    ``bands`` (where ≥ 1) and ``transient_growth`` (on every 8th frequency, to keep it quick).
+    Returns, per configuration name, ``q`` (rad), ``factor`` (W,), ``max`` and ``omega_at_max``
+    (refined between grid points), ``bands`` (where ≥ 1, edges refined to the crossing of 1) and
+    ``transient_growth`` (on every 8th frequency, to keep it quick).
     """
     Q = q_gain(learner, omega)
     out = {}
@@ -90,8 +120,15 @@ def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dic
         A, B = linearize(loop, q_star)
         H = channel_response(learner, link_response(A, B, omega), omega, loop.grid.dt)
         factor = convergence_factor(learner, H, Q)
+
+        def factor_at(w: float, A=A, B=B) -> float:
+            w = np.atleast_1d(float(w))
+            Hw = channel_response(learner, link_response(A, B, w), w, loop.grid.dt)
+            return float(convergence_factor(learner, Hw, q_gain(learner, w))[0])
+
+        w_max, f_max = refined_peak(omega, factor, factor_at)
         out[name] = {
-            "q": np.asarray(q_star).tolist(), "factor": factor, "max": float(factor.max()),
-            "omega_at_max": float(omega[int(np.argmax(factor))]), "bands": unstable_bands(omega, factor),
+            "q": np.asarray(q_star).tolist(), "factor": factor, "max": f_max, "omega_at_max": w_max,
+            "bands": unstable_bands(omega, factor, factor_at),
             "transient_growth": transient_growth(learner, H[::8], Q[::8], trials)}
     return out
