@@ -98,7 +98,10 @@ class _DevTools:
     """A minimal DevTools-protocol client over one page's websocket."""
 
     def __init__(self, ws_url: str):
-        import websocket  # websocket-client, the ``browser`` extra
+        try:
+            import websocket  # websocket-client, the ``browser`` extra
+        except ImportError:
+            raise ConfigError("screenshots need websocket-client: pip install 'flexilc[browser]'") from None
 
         self._ws = websocket.create_connection(ws_url, timeout=60, suppress_origin=True)
         self._id = 0
@@ -144,7 +147,14 @@ def screenshot(rrd_paths: Sequence[Path], out_png: Path, *, width: int = 1600, h
     chromium = chromium or find_chromium()
     if chromium is None:
         raise ConfigError("no Chromium found (install Debian's chromium package)")
-    out_png = Path(out_png)
+    try:
+        return _screenshot(rrd_paths, Path(out_png), width, height, settle_s, timeout_s, chromium)
+    except (TimeoutError, OSError) as exc:  # a viewer or browser that never answered, a port in use
+        raise ConfigError(f"the web viewer could not be rendered: {exc}") from None
+
+
+def _screenshot(rrd_paths: Sequence[Path], out_png: Path, width: int, height: int, settle_s: float,
+                timeout_s: float, chromium: str) -> Path:
     web_port, grpc_port, debug_port = _free_port(), _free_port(), _free_port()
     env = dict(os.environ, BROWSER="true")  # the Rerun CLI must not try to open a browser itself
     with ExitStack() as stack:
