@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flexilc.errors import DivergenceError
 from flexilc.sim import ClosedLoop
 
 C_SOURCE = Path(__file__).with_name("sim") / "kernel_c.c"
@@ -44,6 +45,9 @@ def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
     x0, v = loop.initial_state(), np.zeros((N, n))
     t0 = time.perf_counter()
     first = loop.simulate(x0, v)
+    if not first.ok:
+        raise DivergenceError(1, float(loop.grid.t[first.bad_sample]),
+                              "the benchmark trial (v = 0) leaves the admissible set; nothing to time")
     result = {"trial_ms": None, "first_call_s": round(time.perf_counter() - t0, 3),
               "samples": N, "dt": loop.grid.dt, "T": loop.grid.T, "repeats": repeats}
     with tempfile.TemporaryDirectory() as tmp:

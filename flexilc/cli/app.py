@@ -15,8 +15,8 @@ import typer
 from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
-from flexilc.cli.hydra_entry import EXIT_USAGE, one_line, run_hydra
-from flexilc.errors import ConfigError
+from flexilc.cli.hydra_entry import EXIT_DIVERGED, EXIT_USAGE, one_line, run_hydra
+from flexilc.errors import ConfigError, DivergenceError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Iterative learning control experiments on elastic-joint robot arms.")
@@ -92,6 +92,9 @@ def main() -> None:
     """Console-script entry point."""
     try:
         app()
+    except DivergenceError as exc:
+        print(f"flexilc: diverged: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_DIVERGED) from None
     except ConfigError as exc:
         print(f"flexilc: error: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None

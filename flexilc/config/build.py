@@ -196,6 +196,8 @@ def build_run(cfg) -> RunSetup:
     check_keys(cfg)
     if cfg.trials < 1:
         raise ConfigError(f"trials must be ≥ 1, got {cfg.trials}")
+    if cfg.seed < 0:
+        raise ConfigError(f"seed must be ≥ 0 (a NumPy seed), got {cfg.seed}")
     grid = TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
     plant = build_plant(cfg.plant)
     n = plant.n_joints

@@ -44,7 +44,13 @@ class ZeroPhaseLowPass:
             raise ConfigError(f"learner.q_filter.cutoff_hz must be in (0, {nyquist:g}) Hz, got {self.cutoff_hz}")
         if self.order < 1:
             raise ConfigError(f"learner.q_filter.order must be ≥ 1, got {self.order}")
-        object.__setattr__(self, "_ba", signal.butter(self.order, self.cutoff_hz / nyquist))
+        b, a = signal.butter(self.order, self.cutoff_hz / nyquist)
+        pole = float(np.abs(np.roots(a)).max())
+        if not pole < 1.0 - 1e-9:  # Gustafsson's edges need the (b, a) form, which degrades at high order
+            raise ConfigError(f"learner.q_filter: order {self.order} at {self.cutoff_hz:g} Hz is numerically unstable "
+                              f"in transfer-function form (largest pole modulus {pole:.6f}); lower the order or raise "
+                              "the cutoff")
+        object.__setattr__(self, "_ba", (b, a))
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Filter along time (axis 0); ``x`` has shape (N, ...)."""

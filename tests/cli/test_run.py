@@ -40,6 +40,8 @@ def test_run_writes_histories_snapshot_and_run_info(tmp_path):
     ("trials=0", "trials"),
     ("learner.order=2", "learner.A"),
     ("+plant.m3=1", "plant.m3"),
+    ("seed=-1", "seed"),
+    ("learner.kind=newton", "learner.kind"),
 ])
 def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, override, named):
     res = flexilc("run", override, f"hydra.run.dir={tmp_path / 'bad'}")
@@ -87,6 +89,19 @@ def test_multirun_writes_six_result_sets(tmp_path):
         seen.add((info["learner"], info["scenario"]))
         assert pd.read_parquet(d / "errors.parquet").trial.max() == 2
     assert len(seen) == 6 and (sweep / "multirun.yaml").exists()
+
+
+def test_an_unstable_q_filter_realisation_is_refused(tmp_path):
+    res = flexilc("run", "learner=pd_q_first", "learner.q_filter.order=6", "learner.q_filter.cutoff_hz=0.4",
+                  f"hydra.run.dir={tmp_path}")
+    assert res.returncode == 2 and "learner.q_filter: order 6" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_bench_on_a_diverging_loop_exits_3_not_nan():
+    res = flexilc("bench", "--repeats", "5", "feedback=paper_literal")
+    assert res.returncode == 3 and res.stdout == "" and "diverged" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
 
 
 def test_bench_prints_one_json_object():

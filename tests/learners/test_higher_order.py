@@ -70,3 +70,10 @@ def test_invalid_learners_are_rejected():
         ErrorSignal(0.0, 0.0, 0.0)
     with pytest.raises(ConfigError, match="cutoff"):
         ZeroPhaseLowPass(cutoff_hz=600.0, order=2, dt=1e-3)
+
+
+def test_a_q_filter_unstable_in_transfer_function_form_is_refused():
+    # Butterworth order 6 at 0.4 Hz / 1 kHz: (b, a) has a pole of modulus 1.0017 (was a silently wrong run)
+    with pytest.raises(ConfigError, match="order 6 at 0.4 Hz is numerically unstable"):
+        ZeroPhaseLowPass(cutoff_hz=0.4, order=6, dt=1e-3)
+    assert ZeroPhaseLowPass(cutoff_hz=4.0, order=2, dt=1e-3)(np.ones((50, 2))).shape == (50, 2)
