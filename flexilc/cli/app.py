@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -90,6 +91,7 @@ def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep di
 
 def main() -> None:
     """Console-script entry point."""
+    os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here; the library itself picks no backend
     try:
         app()
     except DivergenceError as exc:

@@ -1,8 +1,9 @@
-"""Figures (matplotlib, Agg). They read histories, saved Parquet or analysis results only."""
+"""Figures. They read histories, saved Parquet or analysis results only.
+
+No backend is chosen here (a notebook keeps its inline backend); the command line sets
+``MPLBACKEND=Agg`` before anything imports matplotlib.
+"""
 
 import logging
 
-import matplotlib
-
-matplotlib.use("Agg")
 logging.getLogger("matplotlib").setLevel(logging.WARNING)
