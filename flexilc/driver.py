@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from flexilc.errors import LearnerError
 from flexilc.history import History
 from flexilc.learners import Learner
 from flexilc.scenario import Scenario
@@ -42,7 +43,8 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
     -------
     History
         The finished trials; on divergence, ``status == "diverged"`` and the diverged trial
-        is reported but not kept.
+        is reported but not kept. A :class:`~flexilc.errors.LearnerError` from the learner ends
+        the run the same way, with the trial it could not compute and t = 0.
     """
     rng = np.random.default_rng(seed)
     grid = loop.grid
@@ -69,7 +71,12 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
         if on_trial is not None:
             on_trial(k)
         if k < trials:
-            v = learner.next_input(vs[::-1][: learner.order], measured[: learner.order])
+            try:
+                v = learner.next_input(vs[::-1][: learner.order], measured[: learner.order])
+            except LearnerError as exc:
+                status = dict(status="diverged", diverged_trial=k + 1, diverged_t=0.0,
+                              diverged_reason=f"the learner could not compute the input of trial {k + 1}: {exc}")
+                break
         del measured[learner.order:]
 
     def stack(items, shape):

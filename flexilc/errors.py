@@ -5,6 +5,13 @@ class ConfigError(ValueError):
     """A user-supplied value is invalid (exit status 2). The message names the value."""
 
 
+class LearnerError(RuntimeError):
+    """A learner could not compute the next input (e.g. its own model left the admissible set).
+
+    The driver ends the run there, keeps the finished trials and reports the run as diverged.
+    """
+
+
 class DivergenceError(RuntimeError):
     """A trial left the admissible state set (exit status 3).
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from flexilc.config.build import RunSetup
 from flexilc.driver import run_trials, trial_errors
-from flexilc.errors import DivergenceError
+from flexilc.errors import DivergenceError, LearnerError
 from flexilc.scenario import Scenario
 from flexilc.sim.ltv import linearize_trial
 
@@ -39,7 +39,7 @@ def predicted_errors(setup: RunSetup, trials: int) -> dict:
     N, n = loop.grid.n_samples, loop.n_joints
     try:
         model = linearize_trial(loop, x0, np.zeros((N, n)))
-    except ValueError as exc:
+    except LearnerError as exc:
         raise DivergenceError(1, float(loop.grid.t[-1]), str(exc)) from None
     first = model.trajectory
     e1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flexilc.errors import DivergenceError
+from flexilc.errors import DivergenceError, LearnerError
 from flexilc.learners import HigherOrderILC
 from flexilc.learners.higher_order import shift_lead
 from flexilc.sim import ClosedLoop
@@ -140,7 +140,7 @@ def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: n
     """The learner's lifted channel along the trial of ``loop`` from ``x0`` under ``v`` (N·m, (N, n))."""
     try:
         model = linearize_trial(loop, x0, v)
-    except ValueError as exc:
+    except LearnerError as exc:
         raise DivergenceError(1, float(loop.grid.t[-1]), str(exc)) from None
     return LTVLifted(model, learner.error.weights, learner.lead)
 

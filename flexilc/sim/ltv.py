@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flexilc.errors import LearnerError
 from flexilc.sim.kernel import accel_jacobians, ltv_adjoint, ltv_forward, rk4_step_jacobians
 from flexilc.sim.trial import ClosedLoop, TrialResult
 
@@ -129,13 +130,13 @@ def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 
 
     Raises
     ------
-    ValueError
+    LearnerError
         If the trial leaves the admissible set (no trajectory to linearise along).
     """
     result = loop.simulate(x0, v)
     if not result.ok:
-        raise ValueError(f"the model's trial diverged at t = {loop.grid.t[result.bad_sample]:.4g} s; "
-                         "no trajectory to linearise along")
+        raise LearnerError(f"the model's trial diverged at t = {loop.grid.t[result.bad_sample]:.4g} s; "
+                           "no trajectory to linearise along")
     N, n = np.shape(v)
     nx = result.x.shape[1]
     Phi, Gamma = np.empty((N - 1, nx, nx)), np.empty((N - 1, nx, n))
