@@ -107,9 +107,10 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint
         return [_series_view(f"{title}{j} of every trial ({unit})", f"/trials/{signal}/joint_{j}", legend)
                 for j in joints]
 
+    e_q_views = per_joint("e_q", "e_q", "rad")
     errors = rrb.Horizontal(
         *[rrb.Vertical(
-            _series_view(f"e_q{j} of every trial (rad)", f"/trials/e_q/joint_{j}", legend),
+            e_q_views[j - 1],
             rrb.Horizontal(*[rrb.BarChartView(name=f"log10 {label}{j} per trial (rad)",
                                               origin=f"/per_trial/log10_{metric}/joint_{j}", plot_legend=no_legend)
                              for metric, label in (("max_abs_e_q", "max|e_q"), ("rms_e_q", "RMS e_q"))]),

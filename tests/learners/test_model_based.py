@@ -70,3 +70,14 @@ def test_gradient_lowers_the_error_norm_in_every_trial():
 def test_bad_model_based_settings_name_the_key(override, named):
     with pytest.raises(ConfigError, match=named.replace(".", r"\.")):
         setup_for("learner=norm_optimal", override)
+
+
+def test_linearize_once_reuses_one_model_and_still_learns(monkeypatch):
+    import flexilc.learners.model_based as mb
+
+    calls = []
+    real = mb.linearize_trial
+    monkeypatch.setattr(mb, "linearize_trial", lambda *a, **k: calls.append(1) or real(*a, **k))
+    s = setup_for("learner=norm_optimal", "learner.linearize=once")
+    h = run_trials(s.loop, s.learner, s.scenario, 4, 0)
+    assert len(calls) == 1 and np.all(h.max_abs("e_q")[-1] < 1e-3)
