@@ -5,6 +5,6 @@ defaults:
 
 hydra:
   run:
-    dir: outputs/analysis/${now:%Y-%m-%d_%H-%M-%S}_${learner.name}
+    dir: outputs/analysis/${now:%Y-%m-%d_%H-%M-%S-%f}_${learner.name}
   sweep:
-    dir: outputs/analysis/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/analysis/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}

@@ -26,7 +26,7 @@ hydra:
     name: flexilc
     chdir: false
   run:
-    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${learner.name}_${scenario.name}
+    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S-%f}_${learner.name}_${scenario.name}
   sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
     subdir: ${hydra.job.num}_${learner.name}_${scenario.name}

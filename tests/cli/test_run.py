@@ -74,6 +74,17 @@ def test_default_run_lands_in_outputs(tmp_path):
     assert len(runs) == 1 and (runs[0] / "errors.parquet").exists()
 
 
+def test_two_runs_started_together_get_their_own_folders(tmp_path):
+    """Run folders carry microseconds: two runs in the same second no longer share (and lose) one."""
+    args = ["flexilc", "run", "output.rerun=false", "output.progress=never"]
+    procs = [subprocess.Popen([*args, f"trials={k}"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+             for k in (1, 2)]
+    assert all(p.wait(timeout=300) == 0 for p in procs)
+    runs = sorted((tmp_path / "outputs" / "runs").iterdir())
+    assert len(runs) == 2
+    assert sorted(len(pd.read_parquet(r / "summary.parquet")) for r in runs) == [2, 4]  # 1 and 2 trials x 2 joints
+
+
 @pytest.mark.slow
 def test_multirun_writes_six_result_sets(tmp_path):
     sweep = tmp_path / "sweep"
