@@ -80,16 +80,15 @@ def best_learner_lines(runs: list[SavedRun], kink_s: float) -> list[str]:
     for scenario in sorted({r.scenario for r in runs}):
         group = [r for r in runs if r.scenario == scenario and len(max_err(r))]
         best = min(group, key=lambda r: max_err(r)[-1])
+        e, delta = max_err(best), list(best.config().scenario.delta)
         df = best.errors
         last = df[df.trial == df.trial.max()]
         parts = []
         for joint, g in last.groupby("joint"):
             i = int(np.argmax(np.abs(g.e_q.to_numpy())))
             t = float(g.t.iloc[i])
-            delta = list(best.config().scenario.delta)
             parts.append(f"joint {joint}: {abs(g.e_q.iloc[i]):.2g} rad at t = {t:.3f} s, forced by {_cause(t, kink_s, delta)}")
-        lines.append(f"- `{scenario}`: `{best.learner}`, max|e_q| = {max_err(best)[-1]:.3g} rad at trial "
-                     f"{len(max_err(best))}; " + "; ".join(parts))
+        lines.append(f"- `{scenario}`: `{best.learner}`, max|e_q| = {e[-1]:.3g} rad at trial {len(e)}; " + "; ".join(parts))
     return lines
 
 

@@ -96,7 +96,6 @@ class LTVLifted:
         out[:, :, n:2 * n] += w_dq * np.eye(n)
         self.C_eps = out + w_ddq * model.ddq_x          # (N, n, nx)
         self.D_eps = w_ddq * model.ddq_v                # (N, n, n)
-        self.C_q = np.ascontiguousarray(np.broadcast_to(model.C, (N, n, nx)))
 
     @property
     def n_samples(self) -> int:

@@ -31,7 +31,7 @@ def load_reproduce_config() -> ReproduceConfig:
 
 def section6_presets(spec: ReproduceConfig) -> list[str]:
     """Names of the experiment presets of section 6 that cover the configured families and scenarios."""
-    learners = {m for members in {**spec.families, **spec.also_shown}.values() for m in members}
+    learners = {m for members in spec.groups.values() for m in members}
     names = sorted(p.stem for p in (Path(CONFIG_DIR) / "experiment").glob(f"{PRESET_PREFIX}*.yaml"))
     chosen = [n for n in names if any(n.endswith(f"_{s}_{m}") for s in spec.scenarios for m in learners)]
     if not chosen:
@@ -44,7 +44,7 @@ def figures(run_dir: Path, out_dir: Path | None = None) -> tuple[Path, list[str]
     spec = load_reproduce_config()
     runs = find_runs(run_dir)
     out = Path(out_dir) if out_dir else Path(run_dir) / "figures"
-    return out, render_all(runs, {**spec.families, **spec.also_shown}, list(spec.shown_trials), out)
+    return out, render_all(runs, spec.groups, list(spec.shown_trials), out)
 
 
 def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
@@ -60,7 +60,7 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
                             "hydra/job_logging=disabled", *extra])
     runs = find_runs(runs_dir)
     fig_dir = out_dir / "figures"
-    files = render_all(runs, {**spec.families, **spec.also_shown}, list(spec.shown_trials), fig_dir)
+    files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir)
     wall = time.perf_counter() - started
     path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
                                 files, wall_s=wall)

@@ -118,7 +118,7 @@ def _from_target(c, model: ClosedLoop) -> Learner:
     try:
         cls = get_class(c["_target_"])
     except Exception as exc:  # Hydra raises ImportError or ValueError, depending on the path
-        raise ConfigError(f"learner._target_: cannot import {c['_target_']!r} ({one_line_of(exc)})") from None
+        raise ConfigError(f"learner._target_: cannot import {c['_target_']!r}") from exc
     params = dict(c["params"])
     if "model" in inspect.signature(cls).parameters:
         params["model"] = model
@@ -139,10 +139,6 @@ def build_learner(cfg, model: ClosedLoop) -> Learner:
     if c["kind"] not in LEARNERS:
         raise ConfigError(f"learner.kind: unknown kind {c['kind']!r} (known: {', '.join(LEARNERS)})")
     return LEARNERS[c["kind"]](c, model)
-
-
-def one_line_of(exc: BaseException) -> str:
-    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
 
 
 def build_scenario(cfg) -> Scenario:

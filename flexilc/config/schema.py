@@ -153,3 +153,8 @@ class ReproduceConfig:
     shown_trials: list[int] = field(default_factory=lambda: [1, 2, 5, 10, 20, 30])
     threshold_rad: float = 0.08
     tail_window_s: list[float] = field(default_factory=lambda: [2.5, 3.0])
+
+    @property
+    def groups(self) -> dict[str, list[str]]:
+        """Every learner group shown: the judged ``families`` and the ``also_shown`` ones."""
+        return {**self.families, **self.also_shown}

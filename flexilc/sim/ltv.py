@@ -71,13 +71,7 @@ class TrialModel:
 
     def adjoint(self, w: np.ndarray) -> np.ndarray:
         """Gᵀ·w by a backward pass, for w of shape (N, n) (per rad); returns shape (N, n) (per N·m)."""
-        N = self.n_samples
-        lam = np.zeros(self.Phi.shape[1])
-        out = np.zeros((N, self.Gamma.shape[2]))
-        for j in range(N - 2, -1, -1):
-            lam = self.C.T @ w[j + 1] + self.Phi[j + 1].T @ lam if j + 1 < N - 1 else self.C.T @ w[j + 1]
-            out[j] = self.Gamma[j].T @ lam
-        return out
+        return self.output_adjoint(np.broadcast_to(self.C, (self.n_samples, *self.C.shape)), w)
 
     def norm_optimal_step(self, e: np.ndarray, w_e: np.ndarray, w_dv: np.ndarray) -> np.ndarray:
         """The input change minimising ‖e − G·dv‖²_Wₑ + ‖dv‖²_Wᵥ (Amann, Owens and Rogers 1996).
