@@ -7,13 +7,13 @@ bad key and value; the command line prints it as one line and exits with status 
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import inspect
 import typing
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from flexilc.config.schema import Config
@@ -115,9 +115,10 @@ LEARNERS = {
 
 
 def _from_target(c, model: ClosedLoop) -> Learner:
+    module, _, name = c["_target_"].rpartition(".")
     try:
-        cls = get_class(c["_target_"])
-    except Exception as exc:  # Hydra raises ImportError or ValueError, depending on the path
+        cls = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError, ValueError) as exc:  # hydra.utils.get_class would also log to stdout
         raise ConfigError(f"learner._target_: cannot import {c['_target_']!r}") from exc
     params = dict(c["params"])
     if "model" in inspect.signature(cls).parameters:
