@@ -3,8 +3,8 @@
 The eq. 7 analysis (lifted companion, spectral radius, frequency map) needs the law's A_i, B_i
 and Q. A learner that is only a ``next_input`` (the model-based laws, a user's ``_target_``
 class) is checked instead on the nominal trial map linearised along the first trial
-(:func:`flexilc.sim.ltv.linearize_trial`): the learner runs against that linear model, which
-predicts e_k = e_1 − G v_k (e_dq from the model's state, e_ddq by differentiating it); the
+(:func:`flexilc.analysis.lifted.trial_model`): the learner runs against that linear model, which
+predicts e_k = e_1 − G v_k (e_dq from the model's state, e_ddq from its acceleration Jacobians); the
 prediction is set beside the nonlinear simulation on the nominal plant, and the worst
 one-trial ratio of predicted error norms is the monotonic bound. This says what the linearised,
 nominal model predicts: neither the mismatched plant nor the noise of a scenario.
@@ -16,11 +16,10 @@ import time
 
 import numpy as np
 
+from flexilc.analysis.lifted import trial_model
 from flexilc.config.build import RunSetup
 from flexilc.driver import run_trials, trial_errors
-from flexilc.errors import DivergenceError, LearnerError
 from flexilc.scenario import Scenario
-from flexilc.sim.ltv import linearize_trial
 
 BOUND_METHOD = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ with the learner run against the nominal trial map "
                 "linearised along trial 1 (v = 0)")
@@ -37,17 +36,14 @@ def predicted_errors(setup: RunSetup, trials: int) -> dict:
     loop, learner = setup.nominal, setup.learner
     x0 = loop.initial_state()
     N, n = loop.grid.n_samples, loop.n_joints
-    try:
-        model = linearize_trial(loop, x0, np.zeros((N, n)))
-    except LearnerError as exc:
-        raise DivergenceError(1, float(loop.grid.t[-1]), str(exc)) from None
+    model = trial_model(loop, x0, np.zeros((N, n)))
     first = model.trajectory
     e1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
     vs, es, norms, max_abs = [], [], [], []
     v = np.zeros((N, n))
     for _ in range(trials):
         dx = model.state_change(v)
-        ddq = np.gradient(dx[:, n:2 * n], loop.grid.dt, axis=0)
+        ddq = np.einsum("jab,jb->ja", model.ddq_x, dx) + np.einsum("jab,jb->ja", model.ddq_v, v)
         e = e1 - np.stack([dx[:, :n], dx[:, n:2 * n], ddq])
         norms.append(float(np.linalg.norm(e[0])))
         max_abs.append(np.abs(e[0]).max(axis=0))
