@@ -118,13 +118,16 @@ def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dic
     out = {}
     for name, q_star in configurations.items():
         A, B = linearize(loop, q_star)
-        H = channel_response(learner, link_response(A, B, omega), omega, loop.grid.dt)
-        factor = convergence_factor(learner, H, Q)
 
-        def factor_at(w: float, A=A, B=B) -> float:
-            w = np.atleast_1d(float(w))
+        def response(w: np.ndarray, A=A, B=B) -> tuple[np.ndarray, np.ndarray]:
+            """(H(jω), convergence factor) at the frequencies ``w`` (rad/s)."""
             Hw = channel_response(learner, link_response(A, B, w), w, loop.grid.dt)
-            return float(convergence_factor(learner, Hw, q_gain(learner, w))[0])
+            return Hw, convergence_factor(learner, Hw, q_gain(learner, w))
+
+        def factor_at(w: float, response=response) -> float:
+            return float(response(np.atleast_1d(float(w)))[1][0])
+
+        H, factor = response(omega)
 
         w_max, f_max = refined_peak(omega, factor, factor_at)
         out[name] = {

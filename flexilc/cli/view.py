@@ -18,7 +18,7 @@ import pyarrow.parquet as pq
 from flexilc.errors import ConfigError
 from flexilc.io import webview
 from flexilc.io.parquet import SUMMARY_FILE
-from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint
+from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint, check_tab
 
 WEB_PORT, GRPC_PORT = 9090, 9876
 
@@ -70,8 +70,7 @@ def open_viewer(paths: list[Path], *, web: bool = False, screenshot: Path | None
     tab : str
         Tab of the blueprint the screenshot shows (one of ``TABS``).
     """
-    if tab not in TABS:
-        raise ConfigError(f"unknown tab {tab!r}; choose one of {', '.join(TABS)}")
+    check_tab(tab)
     rrds = recordings(paths)
     if screenshot is not None:
         with tempfile.TemporaryDirectory(prefix="flexilc-view-") as tmp:

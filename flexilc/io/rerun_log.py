@@ -85,6 +85,12 @@ def _series_view(name: str, origin: str, legend: bool, extra: Sequence[str] = ()
                               plot_legend=rrb.PlotLegend(visible=legend))
 
 
+def check_tab(tab: str) -> None:
+    """Refuse a tab name that is not one of ``TABS``."""
+    if tab not in TABS:
+        raise ConfigError(f"unknown tab {tab!r}; choose one of {', '.join(TABS)}")
+
+
 def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint:
     """The default blueprint; every entity filter is a trailing ``/**`` or an exact path.
 
@@ -97,8 +103,7 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint
         The tab that opens, one of ``TABS``; the step tab opens on the ``trial`` timeline,
         the others on ``time``.
     """
-    if tab not in TABS:
-        raise ConfigError(f"unknown tab {tab!r}; choose one of {', '.join(TABS)}")
+    check_tab(tab)
     joints = range(1, n_joints + 1)
     legend = n_trials <= LEGEND_MAX_TRIALS
     no_legend = rrb.PlotLegend(visible=False)
@@ -161,7 +166,8 @@ def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
     rec.send_recording_name(f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {out_dir.name}")
     colors = trial_colors(n_trials)
     time = rr.TimeColumn("time", duration=history.t)
-    for name, values in trial_series(history).items():
+    series = trial_series(history)
+    for name, values in series.items():
         for j in range(n):
             for k in range(n_trials):
                 ent = trial_path(name, j + 1, k + 1, n_trials)
@@ -174,7 +180,6 @@ def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
         rec.send_columns(ent, indexes=[time], columns=rr.Scalars.columns(scalars=history.reference[0, :, j]))
     trials = np.arange(1, n_trials + 1)
     trial = rr.TimeColumn("trial", sequence=trials)
-    e_q = history.errors[:, SIGNALS.index("e_q")]
     for name, values in (("max_abs_e_q", history.max_abs("e_q")), ("rms_e_q", history.rms("e_q"))):
         for j in range(n):
             ent = f"metrics/{name}/joint_{j + 1}"
@@ -189,7 +194,7 @@ def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
         for k in range(n_trials):
             rec.set_time("trial", sequence=k + 1)
             rec.log(f"at_trial/e_q/joint_{j + 1}",
-                    rr.BarChart(e_q[k, :, j], abscissa=history.t, widths=bar_width, color=colors[k]))
+                    rr.BarChart(series["e_q"][k, :, j], abscissa=history.t, widths=bar_width, color=colors[k]))
     rec.flush()
     rec.disconnect()
     return path
