@@ -38,6 +38,25 @@ def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
         dx[3 * n + i] = ddth[i]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
+    """Stages 2–4 of the RK4 step from (t, x), given its first stage k1, with the held input v[j];
+    writes x(t + dt) into ``out`` (which may be ``x`` itself: x is read only before the last loop)."""
+    nx = x.shape[0]
+    h2 = 0.5 * dt
+    for m in range(nx):
+        xs[m] = x[m] + h2 * k1[m]
+    _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        xs[m] = x[m] + h2 * k2[m]
+    _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        xs[m] = x[m] + dt * k3[m]
+    _closed_loop(p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
+    for m in range(nx):
+        out[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+
+
 @njit(cache=True, error_model="numpy")
 def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
     """Simulate one trial; fill X (N, 4n), DDQ (N, n), U (N, n) in place.
@@ -78,7 +97,6 @@ def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
     qd = np.empty(n)
     dqd = np.empty(n)
     ddqd = np.empty(n)
-    h2 = 0.5 * dt
     for j in range(N):
         t = j * dt
         for m in range(nx):
@@ -97,37 +115,15 @@ def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
             return j
         if j == N - 1:
             break
-        for m in range(nx):
-            xs[m] = x[m] + h2 * k1[m]
-        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
-        for m in range(nx):
-            xs[m] = x[m] + h2 * k2[m]
-        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
-        for m in range(nx):
-            xs[m] = x[m] + dt * k3[m]
-        _closed_loop(p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
-        for m in range(nx):
-            x[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+        _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, x, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
     return -1
 
 
 @njit(cache=True, error_model="numpy")
 def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
     """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
-    nx = x.shape[0]
-    h2 = 0.5 * dt
     _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ddq, ddth, qd, dqd, ddqd)
-    for m in range(nx):
-        xs[m] = x[m] + h2 * k1[m]
-    _closed_loop(p, fb, ref_p, t + h2, xs, vj, 0, k2, u, ddq, ddth, qd, dqd, ddqd)
-    for m in range(nx):
-        xs[m] = x[m] + h2 * k2[m]
-    _closed_loop(p, fb, ref_p, t + h2, xs, vj, 0, k3, u, ddq, ddth, qd, dqd, ddqd)
-    for m in range(nx):
-        xs[m] = x[m] + dt * k3[m]
-    _closed_loop(p, fb, ref_p, t + dt, xs, vj, 0, k4, u, ddq, ddth, qd, dqd, ddqd)
-    for m in range(nx):
-        out[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
+    _rk4_stages_2_to_4(p, fb, ref_p, t, x, vj, 0, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
 
 
 @njit(cache=True, error_model="numpy")
