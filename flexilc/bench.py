@@ -39,6 +39,19 @@ def _compile_c(workdir: Path):
     return dll, None
 
 
+def trial_ms(loop: ClosedLoop, repeats: int = 20) -> float:
+    """Median wall time of one trial (v = 0, exact initial state) of ``loop``, ms, after a warm-up trial."""
+    x0, v = loop.initial_state(), np.zeros((loop.grid.n_samples, loop.n_joints))
+    if not loop.simulate(x0, v).ok:
+        raise DivergenceError(1, 0.0, "the benchmark trial (v = 0) leaves the admissible set; nothing to time")
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        loop.simulate(x0, v)
+        times.append(time.perf_counter() - t0)
+    return round(1e3 * float(np.median(times)), 4)
+
+
 def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
     """Median wall time of one trial, ms, for the compiled kernel and its C twin."""
     N, n = loop.grid.n_samples, loop.n_joints

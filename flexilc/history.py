@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -36,6 +36,8 @@ class History:
     diverged_t : float or None
         Time of its first inadmissible sample, s.
     diverged_reason : str or None
+    keys : dict
+        Run keys (``learner``, ``scenario``, ``seed``) the outputs are labelled with.
     """
 
     t: np.ndarray
@@ -49,6 +51,7 @@ class History:
     diverged_trial: int | None = None
     diverged_t: float | None = None
     diverged_reason: str | None = None
+    keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
 
     @property
     def n_trials(self) -> int:
@@ -66,3 +69,9 @@ class History:
     def rms(self, signal: str = "e_q") -> np.ndarray:
         """RMS over the trial per trial and joint, shape (K, n)."""
         return np.sqrt(np.mean(self.errors[:, SIGNALS.index(signal)] ** 2, axis=1))
+
+    def frame(self):
+        """The long error table as a pandas DataFrame, equal to what ``errors.parquet`` holds."""
+        from flexilc.io.parquet import errors_table
+
+        return errors_table(self, self.keys).to_pandas()

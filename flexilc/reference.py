@@ -28,8 +28,8 @@ class CosineReference:
     ----------
     q0 : tuple of float
         Start angles q_d(0), rad, shape (n,).
-    amplitude : tuple of float
-        a_i, rad, shape (n,).
+    amplitude : tuple of float or None
+        a_i, rad, shape (n,); None makes the move end at ``q_final``: a = (q_final − q0) / (1 − cos ω t_end).
     omega : float
         ω, rad/s (> 0).
     t_end : float
@@ -45,6 +45,12 @@ class CosineReference:
     q_final: tuple = (0.261, 0.8726)
 
     def __post_init__(self):
+        if self.amplitude is None:
+            reach = 1.0 - np.cos(self.omega * self.t_end)
+            if not abs(reach) > 1e-9:
+                raise ConfigError(f"reference: amplitude null needs cos(omega·t_end) ≠ 1, got omega = {self.omega}, "
+                                  f"t_end = {self.t_end}")
+            object.__setattr__(self, "amplitude", tuple((np.asarray(self.q_final, float) - np.asarray(self.q0, float)) / reach))
         for name in ("q0", "amplitude", "q_final"):
             object.__setattr__(self, name, tuple(float(x) for x in getattr(self, name)))
         n = len(self.q0)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from flexilc.analysis.eq8 import eq8_sums
-from flexilc.config.build import build_run
+from flexilc.experiment import Experiment
 from flexilc.io.runs import SavedRun
 
 HOLDS, FAILS, CONDITIONAL = "holds", "does not hold", "holds only under stated conditions"
@@ -156,7 +156,7 @@ def eq8_claim(runs: list[SavedRun], learners: list[str]) -> Claim:
     for run in runs:
         if run.learner in learners and run.learner not in seen:
             seen.add(run.learner)
-            setup = build_run(run.config())
+            setup = Experiment.from_config(run.config())
             s = eq8_sums(setup.nominal, setup.learner)
             holds.append(s["holds"])
             parts.append(f"{run.learner}: S = {s['value']:.3g} (rotor-acceleration channel {s['rotor_channel_value']:.3g})")

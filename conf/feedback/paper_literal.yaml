@@ -1,7 +1,8 @@
 # Eq. 26 exactly as printed: u = k1'(q - qd) - k2' dq + k3'(dth - dq) + v.
 # Its closed loop is unstable (a real pole near +20 1/s): runs with it end as `diverged`.
 law: link_pd
-k1: [100.0, 100.0]
-k2: [10.0, 10.0]
-k3: [200.0, 200.0]
+k1: [100.0]
+k2: [10.0]
+k3: [200.0]
 signs: printed
+gravity_compensation: false   # true adds the nominal model's gravity g(q_d(t_j)) to u, held over each step

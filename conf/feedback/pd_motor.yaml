@@ -3,5 +3,6 @@
 # natural frequency sqrt((500 + 1000) / 5) = 17.3 rad/s and damping ratio 0.58; no gravity
 # compensation, so the learner has to supply the gravity torque (see README).
 law: motor_pd
-kp: [500.0, 500.0]   # N·m/rad
-kd: [100.0, 100.0]   # N·m·s/rad
+kp: [500.0]   # per joint (one number for all); N·m/rad
+kd: [100.0]   # per joint (one number for all); N·m·s/rad
+gravity_compensation: false   # true adds the nominal model's gravity g(q_d(t_j)) to u, held over each step

@@ -2,7 +2,7 @@
 # nominal model linearised along its own run of the last input.
 name: gradient
 kind: gradient
-w_e: [1.0, 1.0]        # 1/rad², per joint
+w_e: [1.0]             # 1/rad², one for every joint or one per joint
 beta: null             # step; null = exact line search on the model
 linearize: every_trial # or: once
 gain: 1.0

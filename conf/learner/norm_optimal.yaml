@@ -3,8 +3,8 @@
 #   sum_t w_e·e_q(t)² + w_dv·Δv(t)²   (the predicted next error and the input change).
 name: norm_optimal
 kind: norm_optimal
-w_e: [1.0, 1.0]        # 1/rad², per joint
-w_dv: [1.0e-8, 1.0e-8] # 1/(N·m)², per joint; smaller learns faster and trusts the model more
+w_e: [1.0]             # 1/rad², one for every joint or one per joint
+w_dv: [1.0e-8]         # 1/(N·m)², every joint or per joint; smaller learns faster and trusts the model more
 linearize: every_trial # or: once (along the trial with v = 0, reused)
 gain: 1.0              # relaxation of the update, (0, 1]
 q_filter: {cutoff_hz: null, order: 2}  # optional zero-phase low-pass on Δv (noise, see README)

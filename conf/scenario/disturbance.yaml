@@ -3,7 +3,7 @@
 # The paper gives no noise level; these are flexilc's choice (about 0.1 % of the
 # reference's peak angle, rate and acceleration).
 name: disturbance
-delta: [0.002, 0.002]   # rad
+delta: [0.002]   # rad, every joint (or one entry per joint)
 plant_factors: {m2: 1.2}
 noise:
   q: 1.0e-3     # rad

@@ -15,7 +15,7 @@ from flexilc.analysis.convergence import one_trial_norm, predict_errors, spectra
 from flexilc.analysis.eq8 import eq8_sums
 from flexilc.analysis.frequency import frequency_map, reference_energy_band
 from flexilc.analysis.lifted import OneTrialMaps, lifted_model
-from flexilc.config.build import RunSetup
+from flexilc.analysis.result import AnalysisResult
 from flexilc.driver import run_trials, trial_errors
 from flexilc.errors import DivergenceError
 from flexilc.scenario import Scenario
@@ -24,7 +24,7 @@ from flexilc.scenario import Scenario
 RHO_TOL = 1e-9
 
 
-def default_configurations(setup: RunSetup) -> dict[str, np.ndarray]:
+def default_configurations(setup) -> dict[str, np.ndarray]:
     """Start, middle and end of the reference, rad."""
     loop = setup.nominal
     t = np.array([0.0, 0.5 * loop.reference.t_end, loop.grid.T])
@@ -57,9 +57,9 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
     return "converges asymptotically with transient growth", f"ρ = {rho:.4g} < 1 but {why}"
 
 
-def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
-            configurations: dict[str, np.ndarray] | None = None) -> dict:
-    """Run every check; returns a JSON-ready dict and, under ``"_arrays"``, the series for figures."""
+def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
+            configurations: dict[str, np.ndarray] | None = None) -> AnalysisResult:
+    """Run every check on ``setup`` (a :class:`flexilc.Experiment` with an eq. 7 learner)."""
     loop, learner = setup.nominal, setup.learner
     timings = {}
     t0 = time.perf_counter()
@@ -110,24 +110,19 @@ def analyze(setup: RunSetup, trials: int = 30, omega: np.ndarray | None = None,
     sim_max = simulated.max_abs("e_q")
     K = simulated.n_trials
     track = np.abs(predicted["norm_e_q"][:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
-    return {
-        "learner": setup.keys["learner"], "order": learner.order,
-        "verdict": label, "reason": reason,
-        "eq8_sum": eq8,
-        "spectral_radius": rho,
-        "monotonic_bound": {"value": bound, "method": bound_method},
-        "frequency_map": {
+    return AnalysisResult(
+        learner=setup.keys["learner"], order=learner.order, verdict=label, reason=reason, eq8_sum=eq8,
+        spectral_radius=rho, monotonic_bound={"value": bound, "method": bound_method},
+        frequency_map={
             "reference_band_rad_s": omega_ref,
             "configurations": {name: {k: v for k, v in c.items() if k != "factor"}
                                for name, c in freq.items()}},
-        "trials": {
+        trials={
             "predicted_norm_e_q": predicted["norm_e_q"].tolist(),
             "simulated_norm_e_q": sim_norm.tolist(),
             "predicted_max_abs_e_q": predicted["max_abs_e_q"].tolist(),
             "simulated_max_abs_e_q": sim_max.tolist(),
             "simulated_status": simulated.status,
             "max_relative_gap": float(track.max()) if K else None},
-        "timings_s": {k: round(v, 3) for k, v in timings.items()},
-        "_arrays": {"omega": omega, "factors": {k: c["factor"] for k, c in freq.items()},
-                    "predicted": predicted["norm_e_q"], "simulated": sim_norm},
-    }
+        timings_s={k: round(v, 3) for k, v in timings.items()},
+        omega=omega, factors={k: c["factor"] for k, c in freq.items()})

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from flexilc.analysis.lifted import trial_model
-from flexilc.config.build import RunSetup
+from flexilc.analysis.result import AnalysisResult
 from flexilc.driver import run_trials, trial_errors
 from flexilc.scenario import Scenario
 
@@ -25,7 +25,7 @@ BOUND_METHOD = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ with the learner run 
                 "linearised along trial 1 (v = 0)")
 
 
-def predicted_errors(setup: RunSetup, trials: int) -> dict:
+def predicted_errors(setup, trials: int) -> dict:
     """Errors the linearised nominal model predicts for trials 1…K under the learner.
 
     Returns
@@ -54,10 +54,10 @@ def predicted_errors(setup: RunSetup, trials: int) -> dict:
     return {"norm_e_q": np.array(norms), "max_abs_e_q": np.array(max_abs)}
 
 
-def analyze_any(setup: RunSetup, trials: int = 30) -> dict:
-    """Predicted against simulated error norms and a verdict, for any learner; JSON-ready dict
-    in the layout of :func:`flexilc.analysis.analyze.analyze` (eq. 8, ρ and the frequency map
-    are ``null``: they are defined for eq. 7 only)."""
+def analyze_any(setup, trials: int = 30) -> AnalysisResult:
+    """Predicted against simulated error norms and a verdict, for the learner of ``setup`` (a
+    :class:`flexilc.Experiment`); eq. 8, ρ and the frequency map are left empty: they are defined
+    for eq. 7 only."""
     t0 = time.perf_counter()
     predicted = predicted_errors(setup, trials)
     simulated = run_trials(setup.nominal, setup.learner, Scenario(name="nominal"), trials, seed=0)
@@ -79,19 +79,13 @@ def analyze_any(setup: RunSetup, trials: int = 30) -> dict:
             f"(ratio {bound:.4g})")
     K = simulated.n_trials
     gap = np.abs(pred[:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
-    return {
-        "learner": setup.keys["learner"], "order": setup.learner.order,
-        "verdict": label, "reason": reason,
-        "eq8_sum": None,
-        "spectral_radius": {"value": None, "method": "defined for the eq. 7 law only"},
-        "monotonic_bound": {"value": bound, "method": BOUND_METHOD},
-        "frequency_map": None,
-        "trials": {
+    return AnalysisResult(
+        learner=setup.keys["learner"], order=setup.learner.order, verdict=label, reason=reason,
+        monotonic_bound={"value": bound, "method": BOUND_METHOD},
+        trials={
             "predicted_norm_e_q": pred.tolist(), "simulated_norm_e_q": sim_norm.tolist(),
             "predicted_max_abs_e_q": predicted["max_abs_e_q"].tolist(),
             "simulated_max_abs_e_q": simulated.max_abs("e_q").tolist(),
             "simulated_status": simulated.status,
             "max_relative_gap": float(gap.max()) if K else None},
-        "timings_s": {"total_s": round(time.perf_counter() - t0, 3)},
-        "_arrays": {"predicted": pred, "simulated": sim_norm},
-    }
+        timings_s={"total_s": round(time.perf_counter() - t0, 3)})

@@ -12,7 +12,6 @@ from __future__ import annotations
 import numpy as np
 
 from flexilc.sim import ClosedLoop
-from flexilc.sim.trial import ACCEL
 
 
 def closed_loop_rhs(loop: ClosedLoop, x: np.ndarray, v: np.ndarray, qd: np.ndarray, dqd: np.ndarray) -> np.ndarray:
@@ -20,7 +19,7 @@ def closed_loop_rhs(loop: ClosedLoop, x: np.ndarray, v: np.ndarray, qd: np.ndarr
     n = loop.n_joints
     u = loop.feedback.torque(x, qd, dqd, v)
     ddq, ddth = np.empty(n), np.empty(n)
-    ACCEL[type(loop.plant)](loop.plant.kernel_params(), np.ascontiguousarray(x, float), u, ddq, ddth)
+    type(loop.plant).accel(loop.plant.kernel_params(), np.ascontiguousarray(x, float), u, ddq, ddth)
     return np.concatenate([x[n:2 * n], ddq, x[3 * n:], ddth])
 
 

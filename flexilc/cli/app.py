@@ -44,16 +44,21 @@ def analyze(ctx: typer.Context) -> None:
 @app.command()
 def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
-    """Print one JSON object: median ms per default trial (`trial_ms`), next to a C twin."""
+    """Print one JSON object: median ms per default trial (`trial_ms`), next to a C twin, and the
+    trial time of the n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`)."""
     from flexilc.bench import bench as run_bench
-    from flexilc.config.build import build_run
-    from flexilc.config.compose import compose_config
+    from flexilc.bench import trial_ms
+    from flexilc.experiment import Experiment
     try:
-        setup = build_run(compose_config(["learner=first_order", *(overrides or [])]))
+        setup = Experiment.from_overrides("learner=first_order", *(overrides or []))
+        chains = {"n=2": Experiment.from_overrides("plant=planar_chain", *(overrides or [])),
+                  "n=3": Experiment.from_overrides("experiment=planar_chain3", *(overrides or []))}
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
-    print(json.dumps(run_bench(setup.nominal, repeats=repeats)))
+    result = run_bench(setup.nominal, repeats=repeats)
+    result["planar_chain_trial_ms"] = {n: trial_ms(exp.nominal, max(5, repeats // 5)) for n, exp in chains.items()}
+    print(json.dumps(result))
 
 
 @app.command("figures")

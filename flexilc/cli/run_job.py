@@ -1,10 +1,9 @@
-"""The job behind ``flexilc run``: build from config, drive the trials, write the outputs."""
+"""The job behind ``flexilc run``: build the experiment from config, run it, write its outputs."""
 
 from __future__ import annotations
 
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -12,13 +11,10 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from flexilc.cli.progress import progress
-from flexilc.config.build import build_run
-from flexilc.driver import run_trials
 from flexilc.errors import ConfigError, DivergenceError
+from flexilc.experiment import Experiment
 from flexilc.history import History
-from flexilc.io.parquet import write_history
-from flexilc.io.rerun_log import write_recording
-from flexilc.io.runinfo import write_run_info
+from flexilc.io.runinfo import read_run_info, write_run_info
 
 
 def execute(cfg: DictConfig, out_dir: Path) -> tuple[History, dict]:
@@ -29,33 +25,18 @@ def execute(cfg: DictConfig, out_dir: Path) -> tuple[History, dict]:
     """
     out_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    info: dict = {"status": "failed", "output_dir": str(out_dir)}
     try:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            setup = build_run(cfg)
-        info["warnings"] = [str(w.message) for w in caught]
-        for w in caught:
-            print(f"flexilc: warning: {w.message}", file=sys.stderr)
-        info.update(setup.keys, trials_requested=setup.trials, learner_order=setup.learner.order)
-        with progress(setup.trials, f"{setup.keys['learner']}/{setup.keys['scenario']}", cfg.output.progress) as bar:
-            history = run_trials(setup.loop, setup.learner, setup.scenario, setup.trials, setup.seed,
-                                 on_trial=lambda k: bar.update())
-        files = write_history(out_dir, history, setup.keys)
-        if cfg.output.rerun:
-            files.append(write_recording(out_dir, history, setup.keys).name)
-        info.update(status=history.status, trials_completed=history.n_trials, files=files,
-                    diverged_trial=history.diverged_trial, diverged_t=history.diverged_t,
-                    diverged_reason=history.diverged_reason)
-        if history.n_trials:
-            info["max_abs_e_q_last"] = history.max_abs("e_q")[-1].tolist()
-        return history, info
+        exp = Experiment.from_config(cfg)
     except ConfigError as exc:
-        info["error"] = str(exc)
+        write_run_info(out_dir, {"status": "failed", "output_dir": str(out_dir), "error": str(exc),
+                                 "wall_time_s": round(time.perf_counter() - started, 3)})
         raise
-    finally:
-        info["wall_time_s"] = round(time.perf_counter() - started, 3)
-        write_run_info(out_dir, info)
+    for message in exp.warnings:
+        print(f"flexilc: warning: {message}", file=sys.stderr)
+    with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
+        history = exp.run(on_trial=lambda k: bar.update())
+    exp.save(history, out_dir, rerun=cfg.output.rerun, wall_time_s=round(time.perf_counter() - started, 3))
+    return history, read_run_info(out_dir)
 
 
 def run_task(cfg: DictConfig) -> dict:

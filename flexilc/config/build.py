@@ -10,45 +10,49 @@ import dataclasses
 import importlib
 import inspect
 import typing
-import warnings
-from dataclasses import dataclass
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
 from flexilc.config.schema import Config
 from flexilc.errors import ConfigError
+from flexilc.experiment import Experiment
 from flexilc.feedback import LinearFeedback, link_pd, motor_pd
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
-from flexilc.plant import TwoLinkElastic
+from flexilc.plant import PLANTS
 from flexilc.reference import CosineReference
 from flexilc.scenario import Scenario
 from flexilc.sim import ClosedLoop, TimeGrid
-
-PLANTS = {"two_link": TwoLinkElastic}
-
-
-class Eq9Warning(UserWarning):
-    """The learner's A_i do not sum to the identity (eq. 9)."""
 
 
 def _plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
-def build_plant(cfg) -> TwoLinkElastic:
-    params = dict(_plain(cfg))
+def build_plant(cfg):
+    """The plant of the plant group: ``PLANTS[plant.model]`` called with the keys that are set."""
+    params = {k: v for k, v in dict(_plain(cfg)).items() if v is not None}
     model = params.pop("model", "two_link")
     if model not in PLANTS:
         raise ConfigError(f"plant.model: unknown model {model!r} (known: {', '.join(PLANTS)})")
-    return PLANTS[model](**params)
+    make = PLANTS[model]
+    accepted = inspect.signature(make).parameters
+    for key in params:
+        if key not in accepted:
+            raise ConfigError(f"plant.{key} is not a parameter of plant.model={model} "
+                              f"(its parameters: {', '.join(k for k in accepted if not k.startswith('_'))})")
+    missing = [k for k, par in accepted.items() if par.default is inspect.Parameter.empty and k not in params]
+    if missing:
+        raise ConfigError(f"plant.{missing[0]} is required by plant.model={model}")
+    return make(**params)
 
 
 FEEDBACK_LAWS = {"link_pd": (link_pd, ("k1", "k2", "k3", "signs")), "motor_pd": (motor_pd, ("kp", "kd"))}
 
 
 def build_feedback(cfg, n: int) -> LinearFeedback:
-    params = _plain(cfg)
+    params = dict(_plain(cfg))
+    params.pop("gravity_compensation", None)
     if params["law"] not in FEEDBACK_LAWS:
         raise ConfigError(f"feedback.law: unknown law {params['law']!r} (known: {', '.join(FEEDBACK_LAWS)})")
     make, keys = FEEDBACK_LAWS[params["law"]]
@@ -91,13 +95,8 @@ def _higher_order(c, model: ClosedLoop) -> HigherOrderILC:
     if not 0 <= c["lead"] < grid.n_samples:
         raise ConfigError(f"learner.lead must be in [0, {grid.n_samples}) samples, got {c['lead']}")
     err = c["error"]
-    learner = HigherOrderILC(A=A, B=B, error=ErrorSignal(err["q"], err["dq"], err["ddq"]),
-                             q_filter=_q_filter(c, grid), lead=c["lead"])
-    residual = learner.eq9_residual
-    if np.any(np.abs(residual) > 1e-9):
-        warnings.warn(f"learner {c['name']!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
-                      "(the law then has no integral action on the input)", Eq9Warning, stacklevel=3)
-    return learner
+    return HigherOrderILC(A=A, B=B, error=ErrorSignal(err["q"], err["dq"], err["ddq"]),
+                          q_filter=_q_filter(c, grid), lead=c["lead"])
 
 
 def _model_based(cls, c, model: ClosedLoop, **extra):
@@ -142,38 +141,12 @@ def build_learner(cfg, model: ClosedLoop) -> Learner:
     return LEARNERS[c["kind"]](c, model)
 
 
-def build_scenario(cfg) -> Scenario:
+def build_scenario(cfg, n: int) -> Scenario:
     c = _plain(cfg)
     noise = c["noise"]
-    return Scenario(name=c["name"], delta=tuple(c["delta"]), plant_factors=c["plant_factors"],
+    delta = tuple(c["delta"]) * (n if len(c["delta"]) == 1 else 1)
+    return Scenario(name=c["name"], delta=delta, plant_factors=c["plant_factors"],
                     noise_std=(noise["q"], noise["dq"], noise["ddq"]))
-
-
-@dataclass(frozen=True)
-class RunSetup:
-    """Everything one run needs, built and checked.
-
-    Attributes
-    ----------
-    nominal : ClosedLoop
-        The model the learner was designed on (used by the analysis).
-    loop : ClosedLoop
-        The true closed loop of the scenario (plant factors applied).
-    learner : Learner
-    scenario : Scenario
-    trials : int
-    seed : int
-    keys : dict
-        Run keys stored with every result: learner, scenario, seed.
-    """
-
-    nominal: ClosedLoop
-    loop: ClosedLoop
-    learner: Learner
-    scenario: Scenario
-    trials: int
-    seed: int
-    keys: dict
 
 
 def check_keys(cfg, schema=Config, prefix: str = "") -> None:
@@ -188,7 +161,7 @@ def check_keys(cfg, schema=Config, prefix: str = "") -> None:
             check_keys(cfg[key], hints[key], f"{prefix}{key}.")
 
 
-def build_run(cfg) -> RunSetup:
+def build_run(cfg) -> Experiment:
     """Build and check everything in a composed run config."""
     check_keys(cfg)
     if cfg.trials < 1:
@@ -198,14 +171,27 @@ def build_run(cfg) -> RunSetup:
     grid = TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
     plant = build_plant(cfg.plant)
     n = plant.n_joints
-    if len(cfg.scenario.delta) != n:
-        raise ConfigError(f"scenario.delta must have {n} entries, got {list(cfg.scenario.delta)}")
+    if len(cfg.scenario.delta) not in (1, n):
+        raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
     feedback = build_feedback(cfg.feedback, n)
     reference = CosineReference(**_plain(cfg.reference))
-    scenario = build_scenario(cfg.scenario)
-    nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound)
-    loop = ClosedLoop(plant.scaled(scenario.plant_factors), feedback, reference, grid, q_bound=cfg.sim.q_bound)
+    if reference.n_joints != n:
+        raise ConfigError(f"the plant has {n} joints but reference.q0 has {reference.n_joints} entries "
+                          "(set reference.q0 and reference.q_final, or use an experiment preset for this arm)")
+    scenario = build_scenario(cfg.scenario, n)
+    feedforward = None
+    if cfg.feedback.gravity_compensation:  # the controller's model of gravity: the nominal plant's
+        qd = reference.sample(grid.t)[0]
+        feedforward = np.stack([plant.gravity(q) for q in qd])
+    nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound, feedforward=feedforward)
+    loop = ClosedLoop(plant.scaled(scenario.plant_factors), feedback, reference, grid, q_bound=cfg.sim.q_bound,
+                      feedforward=feedforward)
     learner = build_learner(cfg.learner, nominal)
+    notes = []
+    residual = getattr(learner, "eq9_residual", np.zeros(1))
+    if np.any(np.abs(residual) > 1e-9):
+        notes.append(f"learner {cfg.learner.name!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
+                     "(the law then has no integral action on the input)")
     keys = {"learner": str(cfg.learner.name), "scenario": scenario.name, "seed": int(cfg.seed)}
-    return RunSetup(nominal=nominal, loop=loop, learner=learner, scenario=scenario,
-                    trials=int(cfg.trials), seed=int(cfg.seed), keys=keys)
+    return Experiment(nominal=nominal, loop=loop, learner=learner, scenario=scenario, trials=int(cfg.trials),
+                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg)

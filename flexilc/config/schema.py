@@ -15,17 +15,32 @@ from hydra.core.config_store import ConfigStore
 
 @dataclass
 class PlantConfig:
-    """Two-link elastic-joint arm, SI units (see conf/plant/two_link_paper.yaml)."""
+    """One schema for every plant model; each ``model`` reads its own keys, SI units.
+
+    ``two_link`` (eq. 25): m1, m2, L1, L2, g. ``planar_chain``: n, m, L, lc, I, g (per-link lists or
+    one number for all). ``urdf``: robot (an example-robot-data name) or path, joints (names kept),
+    q_locked. Every model: J, K, F1, Fm per joint (one number for all joints, or one per joint).
+    A key set for another model is refused.
+    """
     model: str = "two_link"
-    m1: float = 0.5
-    m2: float = 0.5
-    L1: float = 1.0
-    L2: float = 0.8
-    g: float = 9.8
-    J: list[float] = field(default_factory=lambda: [5.0, 5.0])
-    K: list[float] = field(default_factory=lambda: [1000.0, 1000.0])
-    F1: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    Fm: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    m1: float | None = None
+    m2: float | None = None
+    L1: float | None = None
+    L2: float | None = None
+    g: float | None = None
+    n: int | None = None
+    m: list[float] | None = None
+    L: list[float] | None = None
+    lc: list[float] | None = None
+    I: list[float] | None = None  # noqa: E741
+    robot: str | None = None
+    path: str | None = None
+    joints: list[str] | None = None
+    q_locked: list[float] | None = None
+    J: list[float] | None = None
+    K: list[float] | None = None
+    F1: list[float] | None = None
+    Fm: list[float] | None = None
 
 
 @dataclass
@@ -34,6 +49,7 @@ class FeedbackConfig:
 
     ``law: link_pd`` (eq. 26) uses k1, k2, k3 and ``signs`` (``stabilising`` or ``printed``);
     ``law: motor_pd`` (eq. 3) uses kp and kd. Gains are per joint, SI units.
+    ``gravity_compensation: true`` adds the nominal model's g(q_d(t_j)) to u, held over each step.
     """
     law: str = "link_pd"
     k1: list[float] | None = None
@@ -42,6 +58,7 @@ class FeedbackConfig:
     signs: str = "stabilising"
     kp: list[float] | None = None
     kd: list[float] | None = None
+    gravity_compensation: bool = False
 
 
 @dataclass
@@ -79,8 +96,8 @@ class LearnerConfig:
     error: ErrorConfig = field(default_factory=ErrorConfig)
     q_filter: QFilterConfig = field(default_factory=QFilterConfig)
     lead: int = 0
-    w_e: list[float] = field(default_factory=lambda: [1.0, 1.0])
-    w_dv: list[float] = field(default_factory=lambda: [1e-8, 1e-8])
+    w_e: list[float] = field(default_factory=lambda: [1.0])
+    w_dv: list[float] = field(default_factory=lambda: [1e-8])
     beta: float | None = None
     linearize: str = "every_trial"
     gain: float = 1.0
@@ -99,15 +116,17 @@ class NoiseConfig:
 @dataclass
 class ScenarioConfig:
     name: str = "nominal"
-    delta: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    delta: list[float] = field(default_factory=lambda: [0.0])
     plant_factors: dict[str, float] = field(default_factory=dict)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
 
 
 @dataclass
 class ReferenceConfig:
+    """q_d(t) = q0 + amplitude (1 − cos ωt) up to t_end, then q_final; ``amplitude: null`` makes the move
+    end exactly at q_final, amplitude = (q_final − q0) / (1 − cos ω t_end)."""
     q0: list[float] = field(default_factory=lambda: [-1.57, 2.967])
-    amplitude: list[float] = field(default_factory=lambda: [0.916, -1.047])
+    amplitude: list[float] | None = field(default_factory=lambda: [0.916, -1.047])
     omega: float = 1.26
     t_end: float = 2.5
     q_final: list[float] = field(default_factory=lambda: [0.261, 0.8726])

@@ -56,9 +56,12 @@ class ModelBasedILC:
     _once: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self):
-        self.w_e = np.asarray(self.w_e, dtype=float)
+        self.w_e = np.asarray(self.w_e, dtype=float).ravel()
+        if self.w_e.size == 1:
+            self.w_e = np.full(self.model.n_joints, self.w_e[0])
         if self.w_e.shape != (self.model.n_joints,) or not np.all(self.w_e >= 0) or not np.any(self.w_e > 0):
-            raise ConfigError(f"learner.w_e must be {self.model.n_joints} weights ≥ 0, not all zero, got {self.w_e.tolist()}")
+            raise ConfigError(f"learner.w_e must be one or {self.model.n_joints} weights ≥ 0, not all zero, "
+                              f"got {self.w_e.tolist()}")
         if self.linearize not in LINEARIZE:
             raise ConfigError(f"learner.linearize must be one of {', '.join(LINEARIZE)}, got {self.linearize!r}")
         if not 0 < self.gain <= 1:

@@ -29,6 +29,44 @@ from flexilc.errors import ConfigError
 P_J, P_K, P_F1, P_FM = 5, 7, 9, 11
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def accel(p, x, u, ddq, ddth):
+    """Link and rotor accelerations of eq. 25 for one state, compiled.
+
+    Parameters
+    ----------
+    p : ndarray, shape (13,)
+        Packed parameters (:meth:`TwoLinkElastic.kernel_params`).
+    x : ndarray, shape (8,)
+        State (q, dq, th, dth), rad and rad/s.
+    u : ndarray, shape (2,)
+        Motor torques, N·m.
+    ddq, ddth : ndarray, shape (2,)
+        Outputs: link and rotor accelerations, rad/s².
+    """
+    m1, m2, L1, L2, g = p[0], p[1], p[2], p[3], p[4]
+    q1, q2, dq1, dq2 = x[0], x[1], x[2], x[3]
+    s2, c2 = np.sin(q2), np.cos(q2)
+    c1, c12 = np.cos(q1), np.cos(q1 + q2)
+    a = m2 * L2 * L2
+    b = m2 * L1 * L2
+    m11 = (m1 + m2) * L1 * L1 + a + 2.0 * b * c2
+    m12 = a + b * c2
+    m22 = a
+    h = b * s2
+    s1 = p[P_K] * (x[4] - q1)
+    s2k = p[P_K + 1] * (x[5] - q2)
+    # M ddq = -c - g - K(q - th) - F1 dq
+    r1 = h * (2.0 * dq1 * dq2 + dq2 * dq2) - ((m1 + m2) * g * L1 * c1 + m2 * g * L2 * c12) + s1 - p[P_F1] * dq1
+    r2 = -h * dq1 * dq1 - m2 * g * L2 * c12 + s2k - p[P_F1 + 1] * dq2
+    det = m11 * m22 - m12 * m12
+    ddq[0] = (m22 * r1 - m12 * r2) / det
+    ddq[1] = (m11 * r2 - m12 * r1) / det
+    # J ddth = u + K(q - th) - Fm dth
+    ddth[0] = (u[0] - s1 - p[P_FM] * x[6]) / p[P_J]
+    ddth[1] = (u[1] - s2k - p[P_FM + 1] * x[7]) / p[P_J + 1]
+
+
 @dataclass(frozen=True)
 class TwoLinkElastic:
     """Physical parameters of the two-link elastic-joint arm (eq. 25).
@@ -60,6 +98,8 @@ class TwoLinkElastic:
     Fm: tuple = (0.0, 0.0)
 
     n_joints = 2
+    #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.kernels_for`.
+    accel = staticmethod(accel)
 
     def __post_init__(self):
         for name in ("J", "K", "F1", "Fm"):
@@ -145,41 +185,3 @@ class TwoLinkElastic:
         e += 0.5 * np.sum(J * dth**2, axis=1) + 0.5 * np.sum(K * (q - th) ** 2, axis=1)
         e += (self.m1 + self.m2) * self.g * self.L1 * np.sin(q[:, 0]) + self.m2 * self.g * self.L2 * np.sin(q[:, 0] + q[:, 1])
         return e
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def accel(p, x, u, ddq, ddth):
-    """Link and rotor accelerations of eq. 25 for one state, compiled.
-
-    Parameters
-    ----------
-    p : ndarray, shape (13,)
-        Packed parameters (:meth:`TwoLinkElastic.kernel_params`).
-    x : ndarray, shape (8,)
-        State (q, dq, th, dth), rad and rad/s.
-    u : ndarray, shape (2,)
-        Motor torques, N·m.
-    ddq, ddth : ndarray, shape (2,)
-        Outputs: link and rotor accelerations, rad/s².
-    """
-    m1, m2, L1, L2, g = p[0], p[1], p[2], p[3], p[4]
-    q1, q2, dq1, dq2 = x[0], x[1], x[2], x[3]
-    s2, c2 = np.sin(q2), np.cos(q2)
-    c1, c12 = np.cos(q1), np.cos(q1 + q2)
-    a = m2 * L2 * L2
-    b = m2 * L1 * L2
-    m11 = (m1 + m2) * L1 * L1 + a + 2.0 * b * c2
-    m12 = a + b * c2
-    m22 = a
-    h = b * s2
-    s1 = p[P_K] * (x[4] - q1)
-    s2k = p[P_K + 1] * (x[5] - q2)
-    # M ddq = -c - g - K(q - th) - F1 dq
-    r1 = h * (2.0 * dq1 * dq2 + dq2 * dq2) - ((m1 + m2) * g * L1 * c1 + m2 * g * L2 * c12) + s1 - p[P_F1] * dq1
-    r2 = -h * dq1 * dq1 - m2 * g * L2 * c12 + s2k - p[P_F1 + 1] * dq2
-    det = m11 * m22 - m12 * m12
-    ddq[0] = (m22 * r1 - m12 * r2) / det
-    ddq[1] = (m11 * r2 - m12 * r1) / det
-    # J ddth = u + K(q - th) - Fm dth
-    ddth[0] = (u[0] - s1 - p[P_FM] * x[6]) / p[P_J]
-    ddth[1] = (u[1] - s2k - p[P_FM + 1] * x[7]) / p[P_J + 1]

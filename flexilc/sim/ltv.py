@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexilc.errors import LearnerError
-from flexilc.sim.kernel import accel_jacobians, ltv_adjoint, ltv_forward, rk4_step_jacobians
+from flexilc.sim.kernel import ltv_adjoint, ltv_forward
 from flexilc.sim.trial import ClosedLoop, TrialResult
 
 
@@ -135,10 +135,10 @@ def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 
     nx = result.x.shape[1]
     Phi, Gamma = np.empty((N - 1, nx, nx)), np.empty((N - 1, nx, n))
     p, fb, ref_p = loop.kernel_args
-    v = np.ascontiguousarray(v, dtype=np.float64)
-    rk4_step_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, Phi, Gamma)
+    v, kernels = loop.kernel_input(v), loop.kernels
+    kernels.rk4_step_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, Phi, Gamma)
     ddq_x, ddq_v = np.empty((N, n, nx)), np.empty((N, n, n))
-    accel_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, ddq_x, ddq_v)
+    kernels.accel_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, ddq_x, ddq_v)
     C = np.zeros((n, nx))
     C[:, :n] = np.eye(n)
     return TrialModel(Phi=Phi, Gamma=Gamma, C=C, trajectory=result, ddq_x=ddq_x, ddq_v=ddq_v)

@@ -8,14 +8,9 @@ import numpy as np
 
 from flexilc.errors import ConfigError
 from flexilc.feedback import LinearFeedback
-from flexilc.plant import TwoLinkElastic
-from flexilc.plant.two_link import accel as two_link_accel
 from flexilc.reference import CosineReference
 from flexilc.sim.grid import TimeGrid
-from flexilc.sim.kernel import rk4_trial
-
-#: Compiled accelerations of each plant class; the RK4 kernel is compiled for the two-link arm.
-ACCEL = {TwoLinkElastic: two_link_accel}
+from flexilc.sim.kernel import Kernels, kernels_for
 
 
 @dataclass(frozen=True)
@@ -50,8 +45,9 @@ class ClosedLoop:
 
     Parameters
     ----------
-    plant : TwoLinkElastic
-        True plant parameters.
+    plant : object
+        True plant parameters: a plant of :mod:`flexilc.plant` (``n_joints``, ``kernel_params()``,
+        ``rest_state(q0)`` and a compiled ``accel``).
     feedback : LinearFeedback
         Stabilising feedback u_1 (eq. 2).
     reference : CosineReference
@@ -60,13 +56,18 @@ class ClosedLoop:
         Sampling and integration grid.
     q_bound : float
         Admissible |q_i|, rad; a trial beyond it counts as diverged.
+    feedforward : ndarray, shape (N, n), optional
+        Torque added to u at every sample and held over the step like v, N·m: for instance the
+        nominal model's gravity at q_d(t_j) (``feedback.gravity_compensation``). It is part of the
+        feedback u_1 of eq. 2, not of the learning input.
     """
 
-    plant: TwoLinkElastic
+    plant: object
     feedback: LinearFeedback
     reference: CosineReference
     grid: TimeGrid
     q_bound: float = 20.0
+    feedforward: np.ndarray | None = field(default=None, repr=False, compare=False)
     _packed: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
@@ -76,8 +77,9 @@ class ClosedLoop:
         if self.reference.n_joints != n or self.feedback.gains.shape != (5, n):
             raise ConfigError(f"plant has {n} joints but the reference has {self.reference.n_joints} "
                               f"and the feedback {self.feedback.gains.shape[1]}")
-        if type(self.plant) not in ACCEL:
-            raise ConfigError(f"no compiled kernel registered for plant {type(self.plant).__name__}")
+        kernels_for(self.plant)  # refuses a plant without a compiled kernel
+        if self.feedforward is not None and np.shape(self.feedforward) != (self.grid.n_samples, n):
+            raise ConfigError(f"feedforward must have shape {(self.grid.n_samples, n)}, got {np.shape(self.feedforward)}")
         object.__setattr__(self, "_packed", (
             self.plant.kernel_params(),
             np.ascontiguousarray(self.feedback.gains, dtype=np.float64), self.reference.kernel_params()))
@@ -91,6 +93,16 @@ class ClosedLoop:
         """(plant, feedback, reference) parameters packed for the compiled kernels."""
         return self._packed
 
+    @property
+    def kernels(self) -> Kernels:
+        """The compiled kernels of the plant."""
+        return kernels_for(self.plant)
+
+    def kernel_input(self, v: np.ndarray) -> np.ndarray:
+        """The held input the kernels add to the feedback: v plus the feedforward, N·m, shape (N, n)."""
+        v = np.ascontiguousarray(v, dtype=np.float64)
+        return v if self.feedforward is None else np.ascontiguousarray(v + self.feedforward)
+
     def initial_state(self, delta=None) -> np.ndarray:
         """x(0): links at q_d(0) + δ, at rest, rotors deflected by gravity (MODEL.md), shape (4n,)."""
         qd0 = self.reference.sample(np.zeros(1))[0][0]
@@ -100,11 +112,10 @@ class ClosedLoop:
     def simulate(self, x0: np.ndarray, v: np.ndarray) -> TrialResult:
         """Run one trial from ``x0`` (shape (4n,)) with learning input ``v`` (N·m, shape (N, n))."""
         N, n = self.grid.n_samples, self.n_joints
-        v = np.ascontiguousarray(v, dtype=np.float64)
-        if v.shape != (N, n):
-            raise ValueError(f"v must have shape {(N, n)}, got {v.shape}")
+        if np.shape(v) != (N, n):
+            raise ValueError(f"v must have shape {(N, n)}, got {np.shape(v)}")
         X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
         p, fb, ref_p = self._packed
-        bad = rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), v, self.grid.dt,
-                        float(self.q_bound), X, DDQ, U)
+        bad = self.kernels.rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), self.kernel_input(v),
+                                     self.grid.dt, float(self.q_bound), X, DDQ, U)
         return TrialResult(x=X, ddq=DDQ, u=U, bad_sample=int(bad))

@@ -11,8 +11,13 @@ GROUPS = ("plant", "feedback", "learner", "scenario", "reference")
 
 @pytest.mark.parametrize("group", GROUPS)
 def test_every_group_option_builds(group):
+    from flexilc.config.build import build_plant
     for path in sorted((Path(CONFIG_DIR) / group).glob("*.yaml")):
-        setup_for(f"{group}={path.stem}")
+        if group == "plant":  # arms of other sizes need their own reference (their experiment presets give one)
+            plant = build_plant(compose_config([f"plant={path.stem}"]).plant)
+            assert plant.n_joints >= 1 and plant.rest_state([0.0] * plant.n_joints).shape == (4 * plant.n_joints,)
+        else:
+            setup_for(f"{group}={path.stem}")
 
 
 def test_every_experiment_preset_builds():
@@ -44,9 +49,10 @@ def test_schema_rejects_typos_and_wrong_types(override, named):
 
 
 def test_eq9_is_checked_when_a_learner_is_built():
-    from flexilc.config.build import Eq9Warning
-    with pytest.warns(Eq9Warning, match="eq. 9 does not hold"):
-        setup_for("learner=first_order", "learner.A=[0.9]")
+    """The eq. 9 check travels as data on the experiment, not as a raised warning."""
+    (note,) = setup_for("learner=first_order", "learner.A=[0.9]").warnings
+    assert "eq. 9 does not hold" in note and "-0.0999" in note
+    assert setup_for("learner=first_order").warnings == ()
 
 
 def test_gains_may_be_per_joint():

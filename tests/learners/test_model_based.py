@@ -66,7 +66,8 @@ def test_gradient_lowers_the_error_norm_in_every_trial():
 @pytest.mark.parametrize("override, named", [("learner.w_dv=[0,1e-8]", "learner.w_dv"),
                                              ("learner.linearize=sometimes", "learner.linearize"),
                                              ("learner.gain=1.5", "learner.gain"),
-                                             ("learner.w_e=[1]", "learner.w_e")])
+                                             ("learner.w_e=[1,1,1]", "learner.w_e"),
+                                             ("learner.w_e=[0]", "learner.w_e")])
 def test_bad_model_based_settings_name_the_key(override, named):
     with pytest.raises(ConfigError, match=named.replace(".", r"\.")):
         setup_for("learner=norm_optimal", override)

@@ -63,3 +63,32 @@ def test_first_trial_matches_an_independent_adaptive_integration(default_setup):
 def test_v_shape_is_checked(default_setup):
     with pytest.raises(ValueError, match="shape"):
         default_setup.nominal.simulate(default_setup.nominal.initial_state(), np.zeros((10, 2)))
+
+
+def test_a_plant_without_a_compiled_kernel_is_refused():
+    """A registered plant class that names no `accel` is never simulated with the two-link physics."""
+    from dataclasses import dataclass
+
+    from flexilc.errors import ConfigError
+    from flexilc.feedback import LinearFeedback
+    from flexilc.plant import PLANTS, TwoLinkElastic
+    from flexilc.reference import CosineReference
+    from flexilc.sim import ClosedLoop, TimeGrid
+
+    @dataclass(frozen=True)
+    class FakeArm:
+        n_joints = 2
+
+        def kernel_params(self):
+            return TwoLinkElastic().kernel_params()
+
+    PLANTS["fake_arm"] = FakeArm
+    try:
+        with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
+            ClosedLoop(FakeArm(), LinearFeedback(np.zeros((5, 2)), "none"), CosineReference(), TimeGrid(1e-3, 0.1))
+        from tests.conftest import setup_for
+        with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
+            setup_for("plant.model=fake_arm", "plant.m1=null", "plant.m2=null", "plant.L1=null", "plant.L2=null",
+                      "plant.g=null", "plant.J=null", "plant.K=null", "plant.F1=null", "plant.Fm=null")
+    finally:
+        del PLANTS["fake_arm"]

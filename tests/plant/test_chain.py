@@ -1,0 +1,104 @@
+"""The elastic serial chain (planar and URDF) against Pinocchio, energy, and the plant registry."""
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio", reason="the urdf extra (pip install -e '.[urdf]') is not installed")
+
+from flexilc.errors import ConfigError  # noqa: E402
+from flexilc.feedback import LinearFeedback  # noqa: E402
+from flexilc.plant import TwoLinkElastic  # noqa: E402
+from flexilc.plant.planar import planar_chain  # noqa: E402
+from flexilc.plant.urdf import chain_from_model, load_model, urdf_chain  # noqa: E402
+from flexilc.reference import CosineReference  # noqa: E402
+from flexilc.sim import ClosedLoop, TimeGrid  # noqa: E402
+
+
+def pinocchio_model(chain):
+    """The same chain built joint by joint in Pinocchio (independent of flexilc's RNEA)."""
+    model = pin.Model()
+    parent = 0
+    for i in range(chain.n_joints):
+        placement = pin.SE3(chain.rotation[i], chain.translation[i])
+        joint = pin.JointModelRevoluteUnaligned(*chain.axis[i])
+        parent = model.addJoint(parent, joint, placement, f"j{i}")
+        model.appendBodyToJoint(parent, pin.Inertia(chain.mass[i], chain.com[i], chain.inertia[i]), pin.SE3.Identity())
+    model.gravity = pin.Motion(np.asarray(chain.g_world), np.zeros(3))
+    return model
+
+
+THREE_LINK = dict(n=3, m=[0.5, 0.7, 0.3], L=[1.0, 0.8, 0.5], lc=[0.6, 0.5, 0.25], I=[0.02, 0.01, 0.005])
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return urdf_chain(J=[0.5, 0.5, 0.3, 0.05, 0.05, 0.05], K=[2e4, 2e4, 1e4, 3e3, 3e3, 3e3], robot="ur5")
+
+
+@pytest.mark.parametrize("which", ["planar3", "ur5"])
+def test_dynamics_agree_with_pinocchio_on_100_random_states(which, ur5, rng):
+    chain = planar_chain(**THREE_LINK) if which == "planar3" else ur5
+    model = pinocchio_model(chain) if which == "planar3" else load_model(robot="ur5")
+    data = model.createData()
+    n, K = chain.n_joints, np.asarray(chain.K)
+    for _ in range(100):
+        q, dq = rng.uniform(-np.pi, np.pi, n), rng.uniform(-3, 3, n)
+        th, dth, u = q + rng.uniform(-0.02, 0.02, n), rng.uniform(-3, 3, n), rng.uniform(-20, 20, n)
+        ddq, ddth = np.empty(n), np.empty(n)
+        chain.accel(chain.kernel_params(), np.concatenate([q, dq, th, dth]), u, ddq, ddth)
+        expected = pin.aba(model, data, q, dq, K * (th - q))
+        assert np.max(np.abs(ddq - expected)) <= 1e-10 * max(1.0, np.abs(expected).max())
+        np.testing.assert_allclose(chain.bias(q, dq), pin.rnea(model, data, q, dq, np.zeros(n)), rtol=0, atol=1e-10)
+        np.testing.assert_allclose(ddth, (u - K * (th - q)) / np.asarray(chain.J), rtol=1e-12)
+        M = pin.crba(model, data, q)
+        np.testing.assert_allclose(chain.mass_matrix(q), np.triu(M) + np.triu(M, 1).T, rtol=0, atol=1e-10)
+
+
+@pytest.mark.parametrize("which", ["planar3", "ur5"])
+def test_energy_is_conserved_without_input_and_friction(which, ur5):
+    chain = planar_chain(**THREE_LINK) if which == "planar3" else ur5
+    n = chain.n_joints
+    loop = ClosedLoop(chain, LinearFeedback(np.zeros((5, n)), "none"),
+                      CosineReference(q0=(0.0,) * n, amplitude=(0.0,) * n, q_final=(0.0,) * n), TimeGrid(dt=1e-4, T=1.0))
+    q0 = np.linspace(-1.0, 1.2, n)
+    x0 = np.concatenate([q0, np.linspace(0.5, -0.5, n), q0 + 0.01, np.zeros(n)])
+    res = loop.simulate(x0, np.zeros((loop.grid.n_samples, n)))
+    assert res.ok
+    E = chain.energy(res.x[::100])
+    assert np.ptp(res.x[:, 0]) > 0.1, "the arm must move for the test to mean anything"
+    assert np.max(np.abs(E - E[0])) / np.abs(E).max() < 1e-8
+
+
+def test_planar_chain_of_two_is_the_papers_arm(rng):
+    paper, chain = TwoLinkElastic(), planar_chain(n=2, m=[0.5, 0.5], L=[1.0, 0.8], J=5.0, K=1000.0)
+    for _ in range(100):
+        x, u = rng.uniform(-3, 3, 8), rng.uniform(-50, 50, 2)
+        a = [np.empty(2) for _ in range(4)]
+        paper.accel(paper.kernel_params(), x, u, a[0], a[1])
+        chain.accel(chain.kernel_params(), x, u, a[2], a[3])
+        assert np.max(np.abs(a[0] - a[2])) <= 1e-12 * max(1.0, np.abs(a[0]).max())
+        assert np.array_equal(a[1], a[3])
+        assert chain.energy(x)[0] == pytest.approx(paper.energy(x)[0], rel=1e-13)
+    scaled = chain.scaled({"m2": 1.2})
+    assert scaled.mass.tolist() == pytest.approx([0.5, 0.6]) and chain.mass[1] == 0.5
+
+
+def test_a_subset_of_joints_locks_the_others():
+    model = load_model(robot="ur5")
+    chain = chain_from_model(model, J=1.0, K=1e4, joints=["shoulder_lift_joint", "elbow_joint"], name="ur5")
+    # the shoulder body is fixed to the world now; the wrists ride on the elbow's body
+    moved = sum(model.inertias[i].mass for i in range(2, model.njoints))
+    assert chain.n_joints == 2 and chain.mass.sum() == pytest.approx(moved, rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs,named", [
+    (dict(robot="ur5", joints=["elbo_joint"]), "elbo_joint"),
+    (dict(robot="no_such_robot"), "no_such_robot"),
+    (dict(path="/nonexistent/arm.urdf"), "/nonexistent/arm.urdf"),
+    (dict(robot="ur5", path="x.urdf"), "exactly one"),
+    (dict(robot="ur5", K=[1e4, -1.0, 1e4, 1e4, 1e4, 1e4]), "K\\[1\\]"),
+])
+def test_bad_urdf_settings_are_named(kwargs, named):
+    args = dict(J=1.0, K=1e4) | kwargs
+    with pytest.raises(ConfigError, match=named):
+        urdf_chain(**args)

@@ -1,0 +1,52 @@
+"""flexilc.Experiment: the README's Python example, run as written, equals the CLI bit for bit."""
+
+import re
+import subprocess
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def readme_python_example() -> str:
+    """The first ```python block of the README's "Python API" section."""
+    text = README.read_text()
+    section = text.split("## Python API", 1)[1].split("\n## ", 1)[0]
+    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+
+
+def test_readme_python_example_equals_the_cli(tmp_path, monkeypatch):
+    code = readme_python_example()
+    overrides = re.search(r"Experiment\.from_overrides\((.*?)\)", code, re.S).group(1)
+    overrides = re.findall(r'"([^"]+)"', overrides)
+    assert overrides, "the example must build from overrides"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
+    history, result = namespace["history"], namespace["result"]
+    out = tmp_path / "cli"
+    res = subprocess.run(["flexilc", "run", *overrides, f"hydra.run.dir={out}", "output.rerun=false"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    cli = pd.read_parquet(out / "errors.parquet")
+    pd.testing.assert_frame_equal(history.frame(), cli, check_exact=True)
+    saved = next(tmp_path.glob("outputs/*/errors.parquet"))
+    pd.testing.assert_frame_equal(pd.read_parquet(saved), cli, check_exact=True)
+    assert result.verdict in {"converges monotonically", "converges asymptotically with transient growth",
+                              "does not converge"}
+    assert result.to_json()["learner"] == overrides[0].split("=")[1]
+
+
+def test_experiment_from_python_objects_runs_like_from_config():
+    from flexilc import Experiment
+    built = Experiment.from_overrides("learner=first_order", "trials=2")
+    by_hand = Experiment(nominal=built.nominal, loop=built.loop, learner=built.learner, trials=2,
+                         keys=dict(built.keys))
+    a, b = built.run(), by_hand.run()
+    pd.testing.assert_frame_equal(a.frame(), b.frame(), check_exact=True)
+    with pytest.raises(AttributeError, match="no attribute"):
+        import flexilc
+        flexilc.Experimen  # noqa: B018
