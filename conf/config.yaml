@@ -17,6 +17,12 @@ sim:
   T: 3.0               # trial horizon, s
   q_bound: 20.0        # |q_i| beyond this (rad) counts as divergence
 
+measured:              # how `flexilc learn-step` reads a measured trial of a real arm
+  derive:              # dq, ddq missing from the log: zero-phase Butterworth low-pass of q, then central differences
+    cutoff_hz: 20.0    # Hz, one pass
+    order: 2
+  resample: false      # true: a constant-rate log at another period is interpolated onto sim.dt
+
 output:
   rerun: true          # write run.rrd (Rerun recording) beside the Parquet files
   progress: auto       # progress bar: auto (only on a terminal), always, never

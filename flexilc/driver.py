@@ -13,11 +13,17 @@ from flexilc.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
 
+def measured_errors(ref, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+    """(e_q, e_dq, e_ddq) = desired minus measured, shape (3, N, n), for q, dq, ddq of shape (N, n)
+    and ``ref`` = (q_d, dq_d, ddq_d) on the same samples."""
+    qd, dqd, ddqd = ref
+    return np.stack([qd - q, dqd - dq, ddqd - ddq])
+
+
 def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref: tuple) -> np.ndarray:
     """(e_q, e_dq, e_ddq) = desired minus true, shape (3, N, n), for states x (N, 4n) and ddq (N, n)."""
     n = loop.n_joints
-    qd, dqd, ddqd = ref
-    return np.stack([qd - x[:, :n], dqd - x[:, n:2 * n], ddqd - ddq])
+    return measured_errors(ref, x[:, :n], x[:, n:2 * n], ddq)
 
 
 def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,

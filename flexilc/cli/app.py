@@ -84,6 +84,32 @@ def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outp
     print(f"flexilc: report -> {path} ({wall:.1f} s)")
 
 
+@app.command("learn-step")
+def learn_step_cmd(data: Path = typer.Option(None, help="The measured log of the last trial (.parquet or .csv); "
+                                             "omit on a new state to get v_1 = 0."),
+                   state: Path = typer.Option(..., help="The learner's state directory (a run directory; created)."),
+                   out: Path = typer.Option(..., help="Where to write the next input v (.parquet or .csv)."),
+                   overrides: list[str] = typer.Argument(None, help="Config overrides: learner, reference, sim.dt, ...")) -> None:
+    """One learning step for a real arm: read the measured trial, write the next learning input."""
+    from flexilc.experiment import Experiment
+    from flexilc.learn_step import learn_step
+    try:
+        exp = Experiment.from_overrides(*(overrides or []))
+    except (HydraException, OmegaConfBaseException) as exc:
+        print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
+    cfg = exp.config
+    record = learn_step(exp, state, data, out, {"derive": dict(cfg.measured.derive), "resample": cfg.measured.resample},
+                        rerun=cfg.output.rerun)
+    if record["measured_trial"] is None:
+        print(f"flexilc: new state {state}: trial 1 input (v = 0) -> {out}")
+    else:
+        m = ", ".join(f"{x:.4g}" for x in record["summary"]["max_abs_e_q"])
+        derived = f" (derived from q: {', '.join(record['derived'])})" if record["derived"] else ""
+        print(f"flexilc: trial {record['measured_trial']} measured, max|e_q| = [{m}] rad{derived}; "
+              f"trial {record['next_trial']} input -> {out}")
+
+
 @app.command()
 def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep directories or .rrd files."),
          web: bool = typer.Option(False, "--web", help="Serve the web viewer on 127.0.0.1 instead of a native window."),

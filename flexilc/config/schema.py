@@ -146,6 +146,20 @@ class OutputConfig:
 
 
 @dataclass
+class DeriveConfig:
+    """Zero-phase Butterworth low-pass of q before differentiating it (one pass: cut-off in Hz, order)."""
+    cutoff_hz: float = 20.0
+    order: int = 2
+
+
+@dataclass
+class MeasuredConfig:
+    """How ``flexilc learn-step`` reads a measured trial (see flexilc/io/measured.py)."""
+    derive: DeriveConfig = field(default_factory=DeriveConfig)
+    resample: bool = False
+
+
+@dataclass
 class Config:
     plant: PlantConfig = field(default_factory=PlantConfig)
     feedback: FeedbackConfig = field(default_factory=FeedbackConfig)
@@ -154,6 +168,7 @@ class Config:
     reference: ReferenceConfig = field(default_factory=ReferenceConfig)
     sim: SimConfig = field(default_factory=SimConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    measured: MeasuredConfig = field(default_factory=MeasuredConfig)
     trials: int = 30
     seed: int = 0
 

@@ -31,23 +31,26 @@ class ZeroPhaseLowPass:
         Butterworth order of one pass (≥ 1).
     dt : float
         Sample time, s.
+    key : str
+        The config key it comes from, for error messages.
     """
 
     cutoff_hz: float
     order: int
     dt: float
+    key: str = "learner.q_filter"
     _ba: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         nyquist = 0.5 / self.dt
         if not 0 < self.cutoff_hz < nyquist:
-            raise ConfigError(f"learner.q_filter.cutoff_hz must be in (0, {nyquist:g}) Hz, got {self.cutoff_hz}")
+            raise ConfigError(f"{self.key}.cutoff_hz must be in (0, {nyquist:g}) Hz, got {self.cutoff_hz}")
         if self.order < 1:
-            raise ConfigError(f"learner.q_filter.order must be ≥ 1, got {self.order}")
+            raise ConfigError(f"{self.key}.order must be ≥ 1, got {self.order}")
         b, a = signal.butter(self.order, self.cutoff_hz / nyquist)
         pole = float(np.abs(np.roots(a)).max())
         if not pole < 1.0 - 1e-9:  # Gustafsson's edges need the (b, a) form, which degrades at high order
-            raise ConfigError(f"learner.q_filter: order {self.order} at {self.cutoff_hz:g} Hz is numerically unstable "
+            raise ConfigError(f"{self.key}: order {self.order} at {self.cutoff_hz:g} Hz is numerically unstable "
                               f"in transfer-function form (largest pole modulus {pole:.6f}); lower the order or raise "
                               "the cutoff")
         object.__setattr__(self, "_ba", (b, a))

@@ -1,0 +1,196 @@
+"""`flexilc learn-step`: flexilc's own simulator plays the real arm, driven from outside through files."""
+
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexilc.cli.app import main
+from flexilc.experiment import Experiment
+
+
+def cli(capsys, *args):
+    """Run the console entry point in this process; (exit status, stderr)."""
+    argv = sys.argv
+    sys.argv = ["flexilc", *map(str, args)]
+    try:
+        main()
+        code = 0
+    except SystemExit as exc:
+        code = exc.code or 0
+    finally:
+        sys.argv = argv
+    return code, capsys.readouterr().err
+
+
+def log_frame(t, q, v, dq=None, ddq=None):
+    N, n = q.shape
+    k, joint = np.meshgrid(np.arange(N), np.arange(1, n + 1), indexing="ij")
+    cols = {"t": np.repeat(t, n), "joint": joint.ravel(), "q": q.ravel()}
+    if dq is not None:
+        cols["dq"] = dq.ravel()
+    if ddq is not None:
+        cols["ddq"] = ddq.ravel()
+    cols["v"] = v.ravel()
+    return pd.DataFrame(cols)
+
+
+def play_arm(capsys, tmp_path, overrides, trials=10, noise=None, rates=True, suffix=".parquet"):
+    """The arm: simulate each trial with the input learn-step wrote, log it, call learn-step."""
+    exp = Experiment.from_overrides(*overrides)
+    loop, n = exp.loop, exp.loop.n_joints
+    x0 = loop.initial_state(exp.scenario.delta)
+    rng = np.random.default_rng(7)
+    state, v_file = tmp_path / "state", tmp_path / f"v{suffix}"
+    code, err = cli(capsys, "learn-step", "--state", state, "--out", v_file, *overrides, "output.rerun=false")
+    assert code == 0, err
+    for k in range(1, trials + 1):
+        v = pd.read_parquet(v_file) if suffix == ".parquet" else pd.read_csv(v_file)
+        v = v.sort_values(["k", "joint"]).v.to_numpy().reshape(-1, n)
+        res = loop.simulate(x0, v)
+        assert res.ok
+        q, dq, ddq = res.x[:, :n], res.x[:, n:2 * n], res.ddq
+        if noise is not None:
+            q, dq, ddq = (s + sd * rng.standard_normal(s.shape) for s, sd in zip((q, dq, ddq), noise, strict=True))
+        frame = log_frame(loop.grid.t, q, v, dq if rates else None, ddq if rates else None)
+        data = tmp_path / f"trial_{k}{suffix}"
+        frame.to_parquet(data) if suffix == ".parquet" else frame.to_csv(data, index=False, float_format="%.17g")
+        code, err = cli(capsys, "learn-step", "--data", data, "--state", state, "--out", v_file, *overrides,
+                        "output.rerun=false")
+        assert code == 0, err
+    return pd.read_parquet(state / "errors.parquet"), state
+
+
+def flexilc_run(capsys, tmp_path, overrides, trials=10):
+    out = tmp_path / "run"
+    code, err = cli(capsys, "run", *overrides, f"trials={trials}", f"hydra.run.dir={out}", "output.rerun=false")
+    assert code == 0, err
+    return pd.read_parquet(out / "errors.parquet")
+
+
+def max_e_q(errors):
+    return errors.groupby("trial").e_q.apply(lambda s: s.abs().max()).to_numpy()
+
+
+@pytest.mark.parametrize("overrides", [["learner=third_order", "scenario=initial_error"],
+                                       ["learner=pd_q_first", "scenario=nominal"]])
+def test_round_trip_through_files_equals_flexilc_run_bit_for_bit(capsys, tmp_path, overrides):
+    measured, state = play_arm(capsys, tmp_path, overrides, suffix=".parquet" if "pd_q_first" in overrides[0] else ".csv")
+    simulated = flexilc_run(capsys, tmp_path, overrides)
+    for col in ("trial", "k", "joint", "e_q", "e_dq", "e_ddq", "v"):
+        assert np.array_equal(measured[col].to_numpy(), simulated[col].to_numpy()), col
+    code, err = cli(capsys, "figures", state)
+    assert code == 0, err
+
+
+def test_round_trip_with_measurement_noise_stays_within_its_effect(capsys, tmp_path):
+    overrides = ["learner=pd_q_first", "scenario=disturbance"]
+    noise = (1e-4, 1e-3, 1e-1)  # conf/scenario/disturbance.yaml
+    measured, _ = play_arm(capsys, tmp_path, overrides, noise=noise)
+    simulated = flexilc_run(capsys, tmp_path, overrides)
+    a, b = max_e_q(measured), max_e_q(simulated)
+    # learn-step sees (and stores) the noisy errors; the run stores the true ones
+    assert np.all(np.abs(a - b) <= 0.1 * b + 5 * noise[0]), (a, b)
+    assert a[-1] < 0.1 * a[0]
+
+
+def test_without_dq_and_ddq_in_the_log_the_learner_still_converges(capsys, tmp_path):
+    overrides = ["learner=pd_q_first", "scenario=nominal"]
+    measured, state = play_arm(capsys, tmp_path, overrides, rates=False)
+    full = max_e_q(flexilc_run(capsys, tmp_path, overrides))
+    derived = max_e_q(measured)
+    print(f"max|e_q| at trial 10: {derived[-1]:.4g} rad with dq derived from q, {full[-1]:.4g} rad with measured dq")
+    assert derived[-1] < 0.1 * derived[0] and derived[-1] < 2 * full[-1]
+    info = pd.read_json(state / "run.json", typ="series")
+    assert info["derived"] == ["dq", "ddq"]
+
+
+def good_log():
+    exp = Experiment.from_overrides("learner=first_order")
+    loop = exp.loop
+    res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+    return loop.grid.t, res.x[:, :2], np.zeros((loop.grid.n_samples, 2))
+
+
+def _bad_files(tmp_path):
+    t, q, v = good_log()
+    base = log_frame(t, q, v)
+    cases = {}
+
+    def put(name, frame, suffix=".parquet"):
+        path = tmp_path / f"{name}{suffix}"
+        frame.to_parquet(path) if suffix == ".parquet" else frame.to_csv(path, index=False)
+        cases[name] = path
+
+    put("wrong_period", log_frame(2 * t, q, v))
+    put("gap", base.drop(index=[2000, 2001]))
+    swapped = base.copy()
+    swapped.loc[[10, 12], "t"] = swapped.loc[[12, 10], "t"].to_numpy()
+    put("non_monotonic", swapped)
+    nan = base.copy()
+    nan.loc[5, "q"] = np.nan
+    put("nan_sample", nan)
+    put("missing_joint", base[base.joint == 1])
+    put("units_column", base.rename(columns={"q": "q_deg"}))
+    (tmp_path / "empty.csv").write_text("")
+    cases["empty"] = tmp_path / "empty.csv"
+    put("foreign", pd.DataFrame({"a": [1, 2], "b": [3.0, 4.0]}))
+    put("missing_v", base.drop(columns="v"))
+    put("short_horizon", base[base.t < 1.0])
+    put("degrees", base.assign(q=np.degrees(base.q)))
+    put("extra_joint", pd.concat([base, base[base.joint == 2].assign(joint=3)]))
+    put("late_start", base.assign(t=base.t + 0.5))
+    put("header_only", base.iloc[:0], suffix=".csv")
+    text = base.astype({"q": object})
+    text.loc[7, "q"] = "n/a"
+    put("text_in_q", text, suffix=".csv")
+    (tmp_path / "corrupt.parquet").write_bytes(b"PAR1 this is not parquet")
+    cases["corrupt"] = tmp_path / "corrupt.parquet"
+    (tmp_path / "log.txt").write_text("t,joint,q,v\n")
+    cases["unknown_suffix"] = tmp_path / "log.txt"
+    cases["no_such_file"] = tmp_path / "nope.parquet"
+    return cases
+
+
+EXPECTED = {"wrong_period": "sampling period", "gap": "gap", "non_monotonic": "does not increase",
+            "nan_sample": "column 'q', row 5", "missing_joint": "joint 2 has no samples", "units_column": "q_deg",
+            "empty": "empty", "foreign": "column 't' is missing", "missing_v": "column 'v' is missing",
+            "short_horizon": "samples per joint", "degrees": "degrees", "extra_joint": "joint 3",
+            "late_start": "starts at t = 0", "header_only": "no rows", "text_in_q": "column 'q', row 7",
+            "corrupt": "not a readable parquet", "unknown_suffix": "unknown format", "no_such_file": "no such file"}
+
+
+def test_bad_measured_files_give_exit_2_and_one_line(capsys, tmp_path):
+    cases = _bad_files(tmp_path)
+    assert len(cases) == len(EXPECTED) >= 10
+    for name, path in cases.items():
+        code, err = cli(capsys, "learn-step", "--data", path, "--state", tmp_path / f"st_{name}",
+                        "--out", tmp_path / "v.parquet", "learner=first_order")
+        lines = err.strip().splitlines()
+        assert code == 2 and len(lines) == 1, (name, code, err)
+        assert EXPECTED[name] in lines[0] and str(path.name) in lines[0] and "Traceback" not in err, (name, lines[0])
+
+
+def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
+    t, q, v = good_log()
+    coarse = log_frame(t[::2], q[::2], v[::2])
+    path = tmp_path / "coarse.parquet"
+    coarse.to_parquet(path)
+    args = ["learn-step", "--data", path, "--out", tmp_path / "v.parquet", "learner=first_order", "output.rerun=false"]
+    code, err = cli(capsys, *args, "--state", tmp_path / "a")
+    assert code == 2 and "measured.resample=true" in err
+    code, err = cli(capsys, *args, "--state", tmp_path / "b", "measured.resample=true")
+    assert code == 0, err
+    assert len(pd.read_parquet(tmp_path / "v.parquet")) == 2 * len(t)
+
+
+def test_a_state_is_refused_by_another_learner(capsys, tmp_path):
+    t, q, v = good_log()
+    path = tmp_path / "trial.parquet"
+    log_frame(t, q, v).to_parquet(path)
+    common = ["learn-step", "--data", path, "--state", tmp_path / "st", "--out", tmp_path / "v.parquet"]
+    assert cli(capsys, *common, "learner=first_order")[0] == 0
+    assert (tmp_path / "st" / "run.rrd").exists(), "the state is a run directory with its Rerun recording"
+    code, err = cli(capsys, *common, "learner=third_order")
+    assert code == 2 and "learner = 'first_order'" in err
