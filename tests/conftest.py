@@ -1,18 +1,17 @@
 import numpy as np
 import pytest
 
-from flexilc.config.build import build_run
-from flexilc.config.compose import compose_config
+from flexilc.experiment import Experiment
 
 
 @pytest.fixture(scope="session")
 def default_setup():
     """The default run, built through the real config files."""
-    return build_run(compose_config([]))
+    return Experiment.from_overrides()
 
 
 def setup_for(*overrides):
-    return build_run(compose_config(list(overrides)))
+    return Experiment.from_overrides(*overrides)
 
 
 @pytest.fixture

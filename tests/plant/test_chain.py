@@ -1,5 +1,7 @@
 """The elastic serial chain (planar and URDF) against Pinocchio, energy, and the plant registry."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -89,6 +91,16 @@ def test_a_subset_of_joints_locks_the_others():
     # the shoulder body is fixed to the world now; the wrists ride on the elbow's body
     moved = sum(model.inertias[i].mass for i in range(2, model.njoints))
     assert chain.n_joints == 2 and chain.mass.sum() == pytest.approx(moved, rel=1e-12)
+
+
+def test_a_urdf_file_by_path_is_the_same_arm_as_by_name(ur5):
+    import example_robot_data
+
+    sub = "ur_description/urdf/ur5_robot.urdf"
+    path = Path(example_robot_data.getModelPath(sub)) / sub
+    by_path = urdf_chain(J=ur5.J, K=ur5.K, path=str(path))
+    assert by_path.n_joints == 6
+    np.testing.assert_array_equal(by_path.kernel_params(), ur5.kernel_params())
 
 
 @pytest.mark.parametrize("kwargs,named", [
