@@ -7,7 +7,7 @@ defaults:
   - learner: third_order
   - scenario: nominal
   - reference: paper
-  - experiment: null   # named presets in experiments/, e.g. experiment=sec6_1_nominal_paper
+  - experiment: null   # named presets in experiments/, e.g. experiment=sec6_1_nominal_pd_q_first
 
 trials: 30             # number of learning trials (≥ 1); the first runs with v = 0
 seed: 0                # seed of the measurement noise
@@ -16,6 +16,7 @@ sim:
   dt: 0.001            # RK4 step and sampling period, s
   T: 3.0               # trial horizon, s
   q_bound: 20.0        # |q_i| beyond this (rad) counts as divergence
+  memory_budget_gb: null  # refuse a run or analysis estimated above this (GiB); null = half the machine
 
 measured:              # how `flexilc learn-step` reads a measured trial of a real arm
   derive:              # dq, ddq missing from the log: zero-phase Butterworth low-pass of q, then central differences
@@ -32,7 +33,7 @@ hydra:
     name: flexilc
     chdir: false
   run:
-    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S-%f}_${learner.name}_${scenario.name}
+    dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${flexilc_uid:}_${learner.name}_${scenario.name}
   sweep:
-    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S-%f}
+    dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}_${flexilc_uid:}
     subdir: ${hydra.job.num}_${learner.name}_${scenario.name}

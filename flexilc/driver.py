@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -26,9 +27,30 @@ def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref: tuple) -
     return measured_errors(ref, x[:, :n], x[:, n:2 * n], ddq)
 
 
-def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
-               on_trial: Callable[[int], None] | None = None) -> History:
-    """Run ``trials`` learning trials on the (true) closed loop.
+@dataclass
+class RunStatus:
+    """How a run of trials ended, filled in by :func:`iterate_trials` as it goes.
+
+    ``status`` is ``complete``, ``diverged`` (``diverged_trial``, ``diverged_t``, ``diverged_reason``)
+    or ``interrupted``; ``trials_completed`` counts the finished trials.
+    """
+
+    status: str = "complete"
+    trials_completed: int = 0
+    diverged_trial: int | None = None
+    diverged_t: float | None = None
+    diverged_reason: str | None = None
+
+    def fields(self) -> dict:
+        """The History fields: status and the divergence details."""
+        return {k: getattr(self, k) for k in ("status", "diverged_trial", "diverged_t", "diverged_reason")}
+
+
+def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
+                   outcome: RunStatus | None = None, should_stop: Callable[[], bool] | None = None) -> Iterator[History]:
+    """The one driver loop: run ``trials`` learning trials on the (true) closed loop, yielding each
+    finished trial as a one-trial :class:`History` (``first_trial`` = its number). Only the learner's
+    p past trials are kept, so memory does not grow with ``trials``.
 
     Parameters
     ----------
@@ -42,51 +64,73 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
         Number of trials, ≥ 1; the first runs with v = 0.
     seed : int
         Seed of the measurement noise; the same seed gives the same run.
-    on_trial : callable, optional
-        Called as ``on_trial(k)`` after each finished trial k (1-based), for progress.
-
-    Returns
-    -------
-    History
-        The finished trials; on divergence, ``status == "diverged"`` and the diverged trial
-        is reported but not kept. A :class:`~flexilc.errors.LearnerError` from the learner ends
-        the run the same way, with the trial it could not compute and t = 0.
+    outcome : RunStatus, optional
+        Filled in with how the run ended: on divergence ``diverged`` with the trial and time (the
+        diverged trial is not yielded); a :class:`~flexilc.errors.LearnerError` from the learner
+        ends the run the same way, with the trial it could not compute and t = 0.
+    should_stop : callable, optional
+        Asked before each trial; when it returns True the run ends there as ``interrupted``
+        (a SIGINT or SIGTERM, for instance).
     """
+    outcome = RunStatus() if outcome is None else outcome
     rng = np.random.default_rng(seed)
     grid = loop.grid
     ref = loop.reference.sample(grid.t)
+    reference = np.stack(ref)
     x0 = loop.initial_state(scenario.delta)
-    N, n = grid.n_samples, loop.n_joints
-    xs, ddqs, us, vs, es = [], [], [], [], []
+    n = loop.n_joints
+    inputs: list[np.ndarray] = []  # v_k, v_{k-1}, ... most recent first, at most p
     measured: list[np.ndarray] = []
-    v = np.zeros((N, n))
-    status = dict(status="complete")
+    v = np.zeros((grid.n_samples, n))
     for k in range(1, trials + 1):
+        if should_stop is not None and should_stop():
+            outcome.status = "interrupted"
+            return
         result = loop.simulate(x0, v)
         if not result.ok:
             j = result.bad_sample
             q = result.x[j, :n]
             reason = ("non-finite state" if not np.all(np.isfinite(result.x[j])) or not np.all(np.isfinite(result.ddq[j]))
                       else f"|q| = {np.abs(q).max():.3g} rad beyond the bound {loop.q_bound:g} rad")
-            status = dict(status="diverged", diverged_trial=k, diverged_t=float(grid.t[j]), diverged_reason=reason)
-            break
+            outcome.status, outcome.diverged_trial, outcome.diverged_t = "diverged", k, float(grid.t[j])
+            outcome.diverged_reason = reason
+            return
         e = trial_errors(loop, result.x, result.ddq, ref)
-        for store, value in ((xs, result.x), (ddqs, result.ddq), (us, result.u), (vs, v), (es, e)):
-            store.append(value)
+        outcome.trials_completed = k
+        yield History(t=grid.t, x=result.x[None], ddq=result.ddq[None], u=result.u[None], v=v[None], errors=e[None],
+                      reference=reference, first_trial=k)
+        inputs.insert(0, v)
         measured.insert(0, scenario.measure(e, rng))
-        if on_trial is not None:
-            on_trial(k)
+        del inputs[learner.order:], measured[learner.order:]
         if k < trials:
             try:
-                v = learner.next_input(vs[::-1][: learner.order], measured[: learner.order])
+                v = learner.next_input(inputs, measured)
             except LearnerError as exc:
-                status = dict(status="diverged", diverged_trial=k + 1, diverged_t=0.0,
-                              diverged_reason=f"the learner could not compute the input of trial {k + 1}: {exc}")
-                break
-        del measured[learner.order:]
+                outcome.status, outcome.diverged_trial, outcome.diverged_t = "diverged", k + 1, 0.0
+                outcome.diverged_reason = f"the learner could not compute the input of trial {k + 1}: {exc}"
+                return
 
-    def stack(items, shape):
-        return np.stack(items) if items else np.empty((0, *shape))
 
-    return History(t=grid.t, x=stack(xs, (N, 4 * n)), ddq=stack(ddqs, (N, n)), u=stack(us, (N, n)),
-                   v=stack(vs, (N, n)), errors=stack(es, (3, N, n)), reference=np.stack(ref), **status)
+def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
+               on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None) -> History:
+    """All trials of :func:`iterate_trials` in one :class:`History` (memory grows with the trials).
+
+    ``on_trial(k)`` is called after each finished trial k (1-based), for progress. The history's
+    ``status`` says how the run ended (see :class:`RunStatus`); on divergence the diverged trial is
+    reported but not kept.
+    """
+    outcome = RunStatus()
+    kept = []
+    for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop):
+        kept.append(trial)
+        if on_trial is not None:
+            on_trial(trial.first_trial)
+    ref = np.stack(loop.reference.sample(loop.grid.t))
+    if not kept:
+        history = History.empty(loop.grid.t, ref)
+        history.status, history.diverged_trial = outcome.status, outcome.diverged_trial
+        history.diverged_t, history.diverged_reason = outcome.diverged_t, outcome.diverged_reason
+        return history
+    return History(t=loop.grid.t, x=np.concatenate([h.x for h in kept]), ddq=np.concatenate([h.ddq for h in kept]),
+                   u=np.concatenate([h.u for h in kept]), v=np.concatenate([h.v for h in kept]),
+                   errors=np.concatenate([h.errors for h in kept]), reference=ref, **outcome.fields())

@@ -30,3 +30,7 @@ class DivergenceError(RuntimeError):
         self.t = t
         self.reason = reason
         super().__init__(f"trial {trial} diverged at t = {t:.4f} s: {reason}")
+
+
+class Interrupted(RuntimeError):
+    """SIGINT or SIGTERM ended a run early; the finished trials were written (exit status 130)."""

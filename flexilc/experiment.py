@@ -18,7 +18,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from flexilc.driver import run_trials
+import numpy as np
+
+from flexilc.driver import RunStatus, iterate_trials, run_trials
 from flexilc.history import History
 from flexilc.learners import Learner
 from flexilc.scenario import Scenario
@@ -47,6 +49,8 @@ class Experiment:
         What the build found questionable but allowed (e.g. eq. 9 does not hold), as data.
     config : DictConfig or None
         The composed config it was built from, if any (saved as ``.hydra/config.yaml`` by the CLI).
+    memory_budget : int or None
+        Bytes :meth:`analyze` may plan to allocate (``sim.memory_budget_gb``); None = half the machine.
     """
 
     nominal: ClosedLoop
@@ -58,6 +62,7 @@ class Experiment:
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     warnings: tuple = ()
     config: object = None
+    memory_budget: int | None = None
 
     @classmethod
     def from_config(cls, cfg) -> Experiment:
@@ -73,9 +78,16 @@ class Experiment:
 
         return cls.from_config(compose_config(list(overrides)))
 
-    def run(self, on_trial: Callable[[int], None] | None = None) -> History:
-        """Run the trials on the true closed loop; the history carries the run keys (see :func:`flexilc.driver.run_trials`)."""
-        history = run_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, on_trial=on_trial)
+    def run(self, on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None) -> History:
+        """Run the trials on the true closed loop and keep them all in memory; the history carries the
+        run keys (see :func:`flexilc.driver.run_trials`; :meth:`run_to` streams to files instead)."""
+        from flexilc.memory import budget_bytes, check_memory, run_estimate
+
+        N, n = self.loop.grid.n_samples, self.loop.n_joints
+        check_memory(run_estimate(self.trials, N, n), budget_bytes(None) if self.memory_budget is None else self.memory_budget,
+                     f"{self.trials} trials of {N} samples × {n} joints held in memory", "lower trials or use run_to()")
+        history = run_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, on_trial=on_trial,
+                             should_stop=should_stop)
         history.keys = dict(self.keys)
         return history
 
@@ -86,27 +98,69 @@ class Experiment:
         from flexilc.analysis.analyze import analyze
         from flexilc.analysis.any_learner import analyze_any
         from flexilc.learners import HigherOrderILC
+        from flexilc.memory import budget_bytes, check_memory, q_filter_estimate, run_estimate
 
         trials = self.trials if trials is None else trials
+        N, n = self.nominal.grid.n_samples, self.nominal.n_joints
+        lifted_q = isinstance(self.learner, HigherOrderILC) and self.learner.q_filter is not None
+        estimate = run_estimate(trials, N, n) + (q_filter_estimate(N) if lifted_q else 0.0)
+        budget = budget_bytes(None) if self.memory_budget is None else self.memory_budget
+        check_memory(estimate, budget, f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
+                     "raise sim.dt, shorten sim.T or lower trials")
         return analyze(self, trials=trials) if isinstance(self.learner, HigherOrderILC) else analyze_any(self, trials)
 
     def save(self, history: History, out_dir: str | Path, rerun: bool = True, **info) -> list[str]:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet``, ``summary.parquet``,
         ``run.rrd`` (if ``rerun``) and ``run.json`` (the run keys, status and ``info``); returns the file names."""
-        from flexilc.io.parquet import write_history
-        from flexilc.io.rerun_log import write_recording
+        outcome = RunStatus(trials_completed=history.n_trials, **{k: getattr(history, k) for k in RunStatus().fields()})
+        return self._write(out_dir, history.trials(), outcome, rerun, info)
+
+    def run_to(self, out_dir: str | Path, rerun: bool = True, on_trial: Callable[[int], None] | None = None,
+               should_stop: Callable[[], bool] | None = None, **info) -> RunStatus:
+        """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
+        grow with ``trials`` (the command line's path); returns how the run ended."""
+        outcome = RunStatus()
+        trials = iterate_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, outcome, should_stop)
+
+        def counted():
+            for trial in trials:
+                yield trial
+                if on_trial is not None:
+                    on_trial(trial.first_trial)
+        self._write(out_dir, counted(), outcome, rerun, info)
+        return outcome
+
+    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, info: dict) -> list[str]:
+        from flexilc.io.parquet import ParquetWriter
+        from flexilc.io.rerun_log import RecordingWriter
         from flexilc.io.runinfo import RUN_FILE, write_run_info
 
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)
-        files = write_history(out_dir, history, self.keys)
+        grid = self.loop.grid
+        empty = History.empty(grid.t, np.stack(self.loop.reference.sample(grid.t)), self.keys)
+        writers = [ParquetWriter(out_dir, self.keys, empty)]
         if rerun:
-            files.append(write_recording(out_dir, history, self.keys).name)
-        record = dict(self.keys, status=history.status, output_dir=str(out_dir), trials_requested=self.trials,
+            writers.append(RecordingWriter(out_dir, self.keys, empty.t, empty.reference, self.trials))
+        last = None
+        try:
+            for trial in trials:
+                trial.keys = self.keys
+                for writer in writers:
+                    writer.add(trial)
+                last = trial
+        except BaseException:
+            for writer in writers:
+                writer.abort()
+            raise
+        files = writers[0].close()
+        if rerun:
+            files.append(writers[1].close().name)
+            info = {"rrd_footer": writers[1].footer, **info}
+        record = dict(self.keys, **outcome.fields(), output_dir=str(out_dir), trials_requested=self.trials,
                       learner_order=self.learner.order, warnings=list(self.warnings),
-                      trials_completed=history.n_trials, files=files, diverged_trial=history.diverged_trial,
-                      diverged_t=history.diverged_t, diverged_reason=history.diverged_reason)
-        if history.n_trials:
-            record["max_abs_e_q_last"] = history.max_abs("e_q")[-1].tolist()
+                      trials_completed=outcome.trials_completed, files=files)
+        if last is not None:
+            record["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()
         write_run_info(out_dir, {**record, **info})
         return [*files, RUN_FILE]

@@ -58,7 +58,8 @@ def link_pd(k1, k2, k3, signs: str = "stabilising", n: int = 2) -> LinearFeedbac
 
     ``signs="stabilising"`` (default): ``u = k1'(q_d − q) − k2' dq − k3'(dth − dq) + v``.
     ``signs="printed"``: eq. 26 as typeset, ``u = k1'(q − q_d) − k2' dq + k3'(dth − dq) + v``,
-    whose closed loop is unstable (a real pole near +20 1/s on the paper's plant).
+    whose closed loop is unstable (at the start pose of the paper's plant: real poles +3.47 and
+    +3.59, complex +20.58 ± 40.67j and +20.91 ± 56.66j 1/s).
     """
     k1, k2, k3 = _diag("k1", k1, n), _diag("k2", k2, n), _diag("k3", k3, n)
     zero = np.zeros(n)

@@ -30,7 +30,7 @@ class History:
     reference : ndarray, shape (3, N, n)
         q_d (rad), dq_d (rad/s), ddq_d (rad/s²) at the samples.
     status : str
-        ``complete`` or ``diverged``.
+        ``complete``, ``diverged`` or ``interrupted`` (stopped by a signal after K trials).
     diverged_trial : int or None
         1-based trial that diverged (not among the K kept).
     diverged_t : float or None
@@ -38,6 +38,9 @@ class History:
     diverged_reason : str or None
     keys : dict
         Run keys (``learner``, ``scenario``, ``seed``) the outputs are labelled with.
+    first_trial : int
+        Number of the first kept trial (1 for a whole run; k for the one-trial histories that
+        :func:`flexilc.driver.iterate_trials` yields).
     """
 
     t: np.ndarray
@@ -52,6 +55,7 @@ class History:
     diverged_t: float | None = None
     diverged_reason: str | None = None
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
+    first_trial: int = 1
 
     @property
     def n_trials(self) -> int:
@@ -61,6 +65,26 @@ class History:
     @property
     def n_joints(self) -> int:
         return self.v.shape[2]
+
+    @classmethod
+    def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None) -> History:
+        """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n)."""
+        N, n = reference.shape[1], reference.shape[2]
+        return cls(t=t, x=np.empty((0, N, 4 * n)), ddq=np.empty((0, N, n)), u=np.empty((0, N, n)),
+                   v=np.empty((0, N, n)), errors=np.empty((0, 3, N, n)), reference=reference,
+                   keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}))
+
+    @property
+    def trial_numbers(self) -> np.ndarray:
+        """1-based numbers of the kept trials, shape (K,)."""
+        return np.arange(self.first_trial, self.first_trial + self.n_trials)
+
+    def trials(self):
+        """The kept trials one at a time, each as a one-trial History (for the streaming writers)."""
+        for i in range(self.n_trials):
+            yield History(t=self.t, x=self.x[i:i + 1], ddq=self.ddq[i:i + 1], u=self.u[i:i + 1], v=self.v[i:i + 1],
+                          errors=self.errors[i:i + 1], reference=self.reference, keys=self.keys,
+                          first_trial=self.first_trial + i)
 
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""

@@ -1,27 +1,11 @@
 """`flexilc learn-step`: flexilc's own simulator plays the real arm, driven from outside through files."""
 
-import sys
-
 import numpy as np
 import pandas as pd
 import pytest
 
-from flexilc.cli.app import main
 from flexilc.experiment import Experiment
-
-
-def cli(capsys, *args):
-    """Run the console entry point in this process; (exit status, stderr)."""
-    argv = sys.argv
-    sys.argv = ["flexilc", *map(str, args)]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    finally:
-        sys.argv = argv
-    return code, capsys.readouterr().err
+from tests.conftest import cli
 
 
 def log_frame(t, q, v, dq=None, ddq=None):

@@ -20,7 +20,7 @@ def fake_run(root, learner, scenario, peaks):
     d.mkdir()
     keys = {"learner": learner, "scenario": scenario, "seed": 0}
     write_history(d, h, keys)
-    write_run_info(d, {**keys, "status": "complete"})
+    write_run_info(d, {**keys, "status": "complete", "trials_completed": K})
 
 
 def test_verdicts_follow_the_numbers(tmp_path):

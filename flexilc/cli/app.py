@@ -29,7 +29,8 @@ HYDRA_ARGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_op
 def run(ctx: typer.Context) -> None:
     """Run one experiment, or a sweep with -m. Arguments are Hydra overrides,
     e.g. `flexilc run scenario=disturbance learner=third_order` (`flexilc run --help` for Hydra's help)."""
-    from flexilc.cli.run_job import run_task
+    from flexilc.cli.run_job import refuse_used_run_dir, run_task
+    refuse_used_run_dir(list(ctx.args))
     run_hydra(run_task, list(ctx.args))
 
 
@@ -130,4 +131,8 @@ def main() -> None:
         raise SystemExit(EXIT_DIVERGED) from None
     except ConfigError as exc:
         print(f"flexilc: error: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
+    except OSError as exc:  # an unwritable, impossible or occupied path
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"flexilc: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None

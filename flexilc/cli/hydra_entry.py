@@ -7,8 +7,12 @@ User mistakes become one line on stderr and exit status 2; a diverged trial, exi
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import os
+import re
 import sys
+import typing
 from collections.abc import Callable
 
 import hydra
@@ -18,20 +22,41 @@ from omegaconf.errors import OmegaConfBaseException
 
 from flexilc.config.compose import CONFIG_DIR, CONFIG_NAME
 from flexilc.config.schema import register
-from flexilc.errors import ConfigError, DivergenceError
+from flexilc.errors import ConfigError, DivergenceError, Interrupted
 
 EXIT_USAGE = 2
 EXIT_DIVERGED = 3
+EXIT_INTERRUPTED = 130
 
 
 def one_line(exc: BaseException) -> str:
-    """An exception message folded to one line, Hydra's search-path listing dropped."""
+    """An exception message folded to one line, Hydra's search-path listing dropped, and for a
+    misspelt key the closest valid one ("did you mean `learner`?")."""
     text = str(exc)
     cause = exc.__cause__
     if cause is not None and str(cause) and str(cause) not in text:
         text = f"{text}: {cause}"
-    text = text.split("Config search path:")[0]
-    return " ".join(text.split())
+    text = " ".join(text.split("Config search path:")[0].split())
+    match = re.search(r"Could not override '([^']+)'|unknown config key (\S+)|Could not find '([^'/]+)/", text)
+    if match:
+        key = next(g for g in match.groups() if g)
+        close = difflib.get_close_matches(key, known_keys(), n=1, cutoff=0.6)
+        if close and close[0] != key:
+            text += f" (did you mean `{close[0]}`?)"
+    return text
+
+
+def known_keys() -> list[str]:
+    """Every config key of the run schema, dotted (``learner``, ``learner.order``, …)."""
+    from flexilc.config.schema import Config
+
+    def walk(schema, prefix):
+        hints = typing.get_type_hints(schema)
+        for f in dataclasses.fields(schema):
+            yield prefix + f.name
+            if dataclasses.is_dataclass(hints[f.name]):
+                yield from walk(hints[f.name], f"{prefix}{f.name}.")
+    return [*walk(Config, ""), "experiment"]
 
 
 class _DropLine:
@@ -64,6 +89,9 @@ def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name
     except DivergenceError as exc:
         print(f"flexilc: diverged: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_DIVERGED) from None
+    except Interrupted as exc:
+        print(f"flexilc: interrupted: {exc}", file=sys.stderr)
+        raise SystemExit(EXIT_INTERRUPTED) from None
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
@@ -39,18 +40,47 @@ def section6_presets(spec: ReproduceConfig) -> list[str]:
     return chosen
 
 
+def skip_line(path: Path, why: str) -> None:
+    """One stderr line per run directory a reader skips."""
+    print(f"flexilc: skipped {path}: {why}", file=sys.stderr)
+
+
 def figures(run_dir: Path, out_dir: Path | None = None) -> tuple[Path, list[str]]:
     """Render the comparison figures of every saved run under ``run_dir`` (no simulation)."""
     spec = load_reproduce_config()
-    runs = find_runs(run_dir)
+    runs = find_runs(run_dir, report=skip_line)
     out = Path(out_dir) if out_dir else Path(run_dir) / "figures"
     return out, render_all(runs, spec.groups, list(spec.shown_trials), out)
+
+
+#: Overrides that would change what reproduce compares, and the fewest trials its verdicts need.
+COMPARED_KEYS = ("learner", "scenario", "experiment")
+MIN_TRIALS = 10
+
+
+def check_reproduce_overrides(extra: list[str], spec: ReproduceConfig) -> None:
+    """Refuse overrides that change the comparison, and too few trials for a verdict."""
+    for arg in extra:
+        key, _, value = arg.lstrip("+~").partition("=")
+        if key.split(".")[0].split("@")[0] in COMPARED_KEYS:
+            raise ConfigError(f"reproduce compares every learner of conf/reproduce.yaml on every scenario; "
+                              f"{arg!r} would change that (use `flexilc run -m` for a sweep of your own)")
+        if key == "trials":
+            try:
+                trials = int(value)
+            except ValueError:
+                raise ConfigError(f"trials must be an integer, got {value!r}") from None
+            if trials < MIN_TRIALS:
+                raise ConfigError(f"reproduce trials={trials}: the claims compare trials up to "
+                                  f"{max(spec.shown_trials)}; a verdict from fewer than {MIN_TRIALS} trials means "
+                                  "nothing, so it is refused")
 
 
 def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
     """Run every section 6 preset as one Hydra multirun, then figures and report.md."""
     started = time.perf_counter()
     spec = load_reproduce_config()
+    check_reproduce_overrides(extra, spec)
     presets = section6_presets(spec)
     runs_dir = out_dir / "runs"
     run_hydra(run_task, ["-m", f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
@@ -58,7 +88,7 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
                             "+hydra.callbacks.progress._target_=flexilc.cli.progress.RunProgress",
                             f"+hydra.callbacks.progress.total={len(presets)}", "hydra/hydra_logging=disabled",
                             "hydra/job_logging=disabled", *extra])
-    runs = find_runs(runs_dir)
+    runs = find_runs(runs_dir, report=skip_line)
     fig_dir = out_dir / "figures"
     files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir)
     wall = time.perf_counter() - started

@@ -19,6 +19,8 @@ from flexilc.errors import ConfigError
 from flexilc.io import webview
 from flexilc.io.parquet import SUMMARY_FILE
 from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint, check_tab
+from flexilc.io.runinfo import RUN_FILE
+from flexilc.io.runs import check_run
 
 WEB_PORT, GRPC_PORT = 9090, 9876
 
@@ -39,7 +41,30 @@ def recordings(paths: list[Path]) -> list[Path]:
             found += inside
         else:
             raise ConfigError(f"no such file or directory: {path}")
+    for rrd in found:
+        check_recording(rrd)
     return found
+
+
+def check_recording(rrd: Path) -> None:
+    """Refuse a recording whose run is not complete (run.json beside it) or whose file is cut short
+    (``rerun rrd verify`` finds no footer), before any viewer opens."""
+    if (rrd.parent / RUN_FILE).exists():
+        run, why = check_run(rrd.parent)
+        if run is None:
+            raise ConfigError(f"{rrd}: its run is not complete: {why}")
+        if run.info.get("rrd_footer") is False:  # a long run streamed without footer; run.json vouches for it
+            return
+    verify = [shutil.which("rerun") or "rerun", "rrd", "verify", str(rrd)]
+    try:
+        res = subprocess.run(verify, capture_output=True, text=True, timeout=120)
+    except (OSError, subprocess.TimeoutExpired):
+        return  # no verifier here: the viewer will report what it cannot read
+    if res.returncode != 0:
+        detail = next((line.strip() for line in res.stdout.splitlines() + res.stderr.splitlines()
+                       if line.strip() and not line.startswith("Error")), "verification failed")
+        detail = detail.replace(f'"{rrd}"', "").replace(str(rrd), "").strip(' :"')
+        raise ConfigError(f"{rrd}: not a complete Rerun recording ({detail})")
 
 
 def tab_blueprint(rrds: list[Path], tab: str, out_dir: Path) -> Path:

@@ -19,6 +19,7 @@ from flexilc.errors import ConfigError
 from flexilc.experiment import Experiment
 from flexilc.feedback import LinearFeedback, link_pd, motor_pd
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
+from flexilc.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
 from flexilc.plant import PLANTS
 from flexilc.reference import CosineReference
 from flexilc.scenario import Scenario
@@ -44,6 +45,14 @@ def build_plant(cfg):
     missing = [k for k, par in accepted.items() if par.default is inspect.Parameter.empty and k not in params]
     if missing:
         raise ConfigError(f"plant.{missing[0]} is required by plant.model={model}")
+    for key, value in params.items():
+        if isinstance(value, list) and key != "joints":
+            try:
+                ok = np.asarray(value, dtype=float).ndim == 1
+            except (TypeError, ValueError):
+                ok = False
+            if not ok:
+                raise ConfigError(f"plant.{key} must be a flat list of numbers (one per joint), got {value}")
     return make(**params)
 
 
@@ -168,9 +177,15 @@ def build_run(cfg) -> Experiment:
         raise ConfigError(f"trials must be ≥ 1, got {cfg.trials}")
     if cfg.seed < 0:
         raise ConfigError(f"seed must be ≥ 0 (a NumPy seed), got {cfg.seed}")
+    budget = budget_bytes(cfg.sim.memory_budget_gb)
+    if cfg.sim.dt > 0 and cfg.sim.T > 0:  # before the grid allocates its N samples
+        check_memory(cfg.sim.T / cfg.sim.dt * 8 * 16, budget,
+                     f"one trial at sim.dt = {cfg.sim.dt:g} s over sim.T = {cfg.sim.T:g} s", "raise sim.dt or shorten sim.T")
     grid = TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
     plant = build_plant(cfg.plant)
     n = plant.n_joints
+    check_memory(run_estimate(STREAMED_TRIALS, grid.n_samples, n), budget,
+                 f"a run streaming trials of {grid.n_samples} samples × {n} joints", "raise sim.dt or shorten sim.T")
     if len(cfg.scenario.delta) not in (1, n):
         raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
     feedback = build_feedback(cfg.feedback, n)
@@ -194,4 +209,4 @@ def build_run(cfg) -> Experiment:
                      "(the law then has no integral action on the input)")
     keys = {"learner": str(cfg.learner.name), "scenario": scenario.name, "seed": int(cfg.seed)}
     return Experiment(nominal=nominal, loop=loop, learner=learner, scenario=scenario, trials=int(cfg.trials),
-                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg)
+                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg, memory_budget=budget)

@@ -7,10 +7,12 @@ physical sense later, when :mod:`flexilc.config.build` makes the core objects.
 
 from __future__ import annotations
 
+import uuid
 from dataclasses import dataclass, field
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
+from omegaconf import OmegaConf
 
 
 @dataclass
@@ -137,6 +139,7 @@ class SimConfig:
     dt: float = 1e-3
     T: float = 3.0
     q_bound: float = 20.0
+    memory_budget_gb: float | None = None
 
 
 @dataclass
@@ -174,8 +177,14 @@ class Config:
 
 
 def register() -> None:
-    """Put the schemas in Hydra's ConfigStore (idempotent)."""
+    """Put the schemas in Hydra's ConfigStore and the ``flexilc_uid`` resolver in OmegaConf (idempotent).
+
+    ``${flexilc_uid:}`` is six random hex digits, fixed once per config (so a run's directory name
+    is resolved once): two runs started in the same second still get different directories.
+    """
     ConfigStore.instance().store(name="base_config", node=Config)
+    if not OmegaConf.has_resolver("flexilc_uid"):
+        OmegaConf.register_new_resolver("flexilc_uid", lambda: uuid.uuid4().hex[:6], use_cache=True)
 
 
 @dataclass

@@ -19,8 +19,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from flexilc.history import SIGNALS, History
+from flexilc.io.atomic import AtomicFile, atomic_path
 
 ERRORS_FILE = "errors.parquet"
+#: Trials per row group of errors.parquet.
+ROW_GROUP_TRIALS = 16
 SUMMARY_FILE = "summary.parquet"
 
 
@@ -36,7 +39,7 @@ def _with_keys(columns: dict, n_rows: int, keys: dict) -> pa.Table:
 def errors_table(history: History, keys: dict) -> pa.Table:
     """The long error table of a history (see module docstring)."""
     K, _, N, n = history.errors.shape
-    trial, k, joint = np.meshgrid(np.arange(1, K + 1), np.arange(N), np.arange(1, n + 1), indexing="ij")
+    trial, k, joint = np.meshgrid(history.trial_numbers, np.arange(N), np.arange(1, n + 1), indexing="ij")
     columns = {"trial": trial.ravel().astype(np.int32), "k": k.ravel().astype(np.int32),
                "t": np.broadcast_to(history.t[None, :, None], (K, N, n)).ravel(),
                "joint": joint.ravel().astype(np.int8)}
@@ -46,23 +49,76 @@ def errors_table(history: History, keys: dict) -> pa.Table:
     return _with_keys(columns, K * N * n, keys)
 
 
-def summary_table(history: History, keys: dict) -> pa.Table:
-    """Per (trial, joint) maxima and RMS of each error signal."""
-    K, n = history.n_trials, history.n_joints
-    trial, joint = np.meshgrid(np.arange(1, K + 1), np.arange(1, n + 1), indexing="ij")
+def summary_columns(history: History) -> dict[str, np.ndarray]:
+    """The summary's numeric columns: per (trial, joint) maxima and RMS of each error signal."""
+    n = history.n_joints
+    trial, joint = np.meshgrid(history.trial_numbers, np.arange(1, n + 1), indexing="ij")
     columns = {"trial": trial.ravel().astype(np.int32), "joint": joint.ravel().astype(np.int8)}
     for name in SIGNALS:
         columns[f"max_abs_{name}"] = history.max_abs(name).ravel()
         columns[f"rms_{name}"] = history.rms(name).ravel()
-    return _with_keys(columns, K * n, keys)
+    return columns
+
+
+def summary_table(history: History, keys: dict) -> pa.Table:
+    """Per (trial, joint) maxima and RMS of each error signal, with the run keys."""
+    return _with_keys(summary_columns(history), history.n_trials * history.n_joints, keys)
+
+
+class ParquetWriter:
+    """errors.parquet and summary.parquet of a run, written one trial at a time.
+
+    ``add`` appends a trial's rows to errors.parquet, in row groups of :data:`ROW_GROUP_TRIALS`
+    trials (so memory does not grow with the trials: the file's footer keeps about 1 KB of
+    metadata per row group), and keeps its summary rows; ``close`` writes summary.parquet and
+    renames both files into place (until then they are ``.<name>.partial``).
+    """
+
+    def __init__(self, out_dir: Path, keys: dict, empty: History):
+        self.out_dir, self.keys, self.empty = Path(out_dir), keys, empty
+        self._errors = AtomicFile(self.out_dir / ERRORS_FILE)
+        self._writer = None
+        self._pending: list[pa.Table] = []
+        self._summaries: list[dict] = []  # numeric columns only: small, whatever the number of trials
+
+    def add(self, trial: History) -> None:
+        self._pending.append(errors_table(trial, self.keys))
+        self._summaries.append(summary_columns(trial))
+        if len(self._pending) >= ROW_GROUP_TRIALS:
+            self._flush()
+
+    def _flush(self) -> None:
+        table = pa.concat_tables(self._pending)
+        if self._writer is None:
+            self._writer = pq.ParquetWriter(self._errors.tmp, table.schema, compression="zstd")
+        self._writer.write_table(table)
+        self._pending.clear()
+
+    def close(self) -> list[str]:
+        if not self._summaries:  # no finished trial: empty tables with the full schema
+            self.add(self.empty)
+        if self._pending:
+            self._flush()
+        self._writer.close()
+        self._errors.commit()
+        columns = {c: np.concatenate([rows[c] for rows in self._summaries]) for c in self._summaries[0]}
+        with atomic_path(self.out_dir / SUMMARY_FILE) as tmp:
+            pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys), tmp, compression="zstd")
+        return [ERRORS_FILE, SUMMARY_FILE]
+
+    def abort(self) -> None:
+        """Drop what was written (an error mid-run)."""
+        if self._writer is not None:
+            self._writer.close()
+        self._errors.discard()
 
 
 def write_history(out_dir: Path, history: History, keys: dict) -> list[str]:
-    """Write errors.parquet and summary.parquet into ``out_dir``; return the file names."""
-    out_dir = Path(out_dir)
-    pq.write_table(errors_table(history, keys), out_dir / ERRORS_FILE, compression="zstd")
-    pq.write_table(summary_table(history, keys), out_dir / SUMMARY_FILE, compression="zstd")
-    return [ERRORS_FILE, SUMMARY_FILE]
+    """Write errors.parquet and summary.parquet of a whole history into ``out_dir``; return the file names."""
+    writer = ParquetWriter(out_dir, keys, empty=history)
+    for trial in history.trials():
+        writer.add(trial)
+    return writer.close()
 
 
 def read_errors(run_dir: Path) -> pd.DataFrame:

@@ -43,6 +43,7 @@ from matplotlib import colormaps
 
 from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
+from flexilc.io.atomic import AtomicFile
 
 RRD_FILE = "run.rrd"
 TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")
@@ -145,57 +146,96 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint
     )
 
 
-def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
-    """Write run.rrd into ``out_dir`` and return its path.
+#: Recordings of at most this many trials get an RRD footer (see :class:`RecordingWriter`).
+FOOTER_MAX_TRIALS = 100
+
+
+class RecordingWriter:
+    """run.rrd of a run, written one trial at a time (Rerun streams to the file as it is logged).
 
     Parameters
     ----------
     out_dir : Path
-        Run directory.
-    history : History
-        The run's histories, K trials of N samples for n joints.
+        Run directory; the file is ``.run.rrd.partial`` until :meth:`close` renames it.
     keys : dict
         Run keys ``learner``, ``scenario``, ``seed``; they and the directory name make the
         recording's name shown in the viewer.
+    t : ndarray, shape (N,)
+        Sample times, s.
+    reference : ndarray, shape (3, N, n)
+        q_d, dq_d, ddq_d.
+    n_trials : int
+        Trials planned (trial paths are padded and coloured for this many). Up to
+        :data:`FOOTER_MAX_TRIALS` the file gets Rerun's footer (a chunk index for fast random
+        access, which ``rerun rrd verify`` checks); beyond, none: the footer's index is held in memory
+        until the end and would grow by about 0.2 MB per trial (``rerun rrd optimize`` adds one later).
     """
-    out_dir = Path(out_dir)
-    path = out_dir / RRD_FILE
-    rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
-    n, n_trials = history.n_joints, history.n_trials
-    rec.save(path, default_blueprint=blueprint(n, n_trials))
-    rec.send_recording_name(f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {out_dir.name}")
-    colors = trial_colors(n_trials)
-    time = rr.TimeColumn("time", duration=history.t)
-    series = trial_series(history)
-    for name, values in series.items():
-        for j in range(n):
-            for k in range(n_trials):
-                ent = trial_path(name, j + 1, k + 1, n_trials)
-                rec.log(ent, rr.SeriesLines(names=f"trial {k + 1} · joint {j + 1}", colors=colors[k]), static=True)
-                rec.send_columns(ent, indexes=[time],
-                                 columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[k, :, j])))
-    for j in range(n):
-        ent = f"reference/q_d/joint_{j + 1}"
-        rec.log(ent, rr.SeriesLines(names=f"q_d · joint {j + 1}", colors=REFERENCE_COLOR, widths=2.0), static=True)
-        rec.send_columns(ent, indexes=[time], columns=rr.Scalars.columns(scalars=history.reference[0, :, j]))
-    trials = np.arange(1, n_trials + 1)
-    trial = rr.TimeColumn("trial", sequence=trials)
-    for name, values in (("max_abs_e_q", history.max_abs("e_q")), ("rms_e_q", history.rms("e_q"))):
-        for j in range(n):
-            ent = f"metrics/{name}/joint_{j + 1}"
-            rec.log(ent, rr.SeriesLines(names=f"joint {j + 1}", colors=JOINT_COLORS[j % len(JOINT_COLORS)]), static=True)
-            rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=values[:, j]))
-            with np.errstate(divide="ignore"):
-                log10 = np.maximum(np.log10(values[:, j]), -16.0)
-            rec.log(f"per_trial/log10_{name}/joint_{j + 1}", rr.BarChart(log10, abscissa=trials - 0.5, color=BAR_COLOR),
-                    static=True)
-    bar_width = np.full(history.t.shape, history.t[1] - history.t[0], dtype=np.float32)
-    for j in range(n):
-        for k in range(n_trials):
-            rec.set_time("trial", sequence=k + 1)
-            rec.log(f"at_trial/e_q/joint_{j + 1}",
-                    rr.BarChart(series["e_q"][k, :, j], abscissa=history.t, widths=bar_width, color=colors[k]))
-    rec.flush()
-    rec.disconnect()
-    return path
 
+    def __init__(self, out_dir: Path, keys: dict, t: np.ndarray, reference: np.ndarray, n_trials: int):
+        out_dir = Path(out_dir)
+        self.file = AtomicFile(out_dir / RRD_FILE)
+        self.t, self.n, self.n_trials = t, reference.shape[2], n_trials
+        self.rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
+        self.footer = n_trials <= FOOTER_MAX_TRIALS
+        self.rec.save(self.file.tmp, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
+        self.rec.send_recording_name(f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {out_dir.name}")
+        self.colors = trial_colors(n_trials)
+        self.time = rr.TimeColumn("time", duration=t)
+        self.bar_width = np.full(t.shape, t[1] - t[0] if t.size > 1 else 1.0, dtype=np.float32)
+        self.metrics: dict[str, list[np.ndarray]] = {"max_abs_e_q": [], "rms_e_q": []}
+        for j in range(self.n):
+            ent = f"reference/q_d/joint_{j + 1}"
+            self.rec.log(ent, rr.SeriesLines(names=f"q_d · joint {j + 1}", colors=REFERENCE_COLOR, widths=2.0), static=True)
+            self.rec.send_columns(ent, indexes=[self.time], columns=rr.Scalars.columns(scalars=reference[0, :, j]))
+
+    def add(self, trial: History) -> None:
+        """Log one finished trial (a one-trial History)."""
+        k = trial.first_trial
+        color = self.colors[min(k, self.n_trials) - 1]
+        series = trial_series(trial)
+        for name, values in series.items():
+            for j in range(self.n):
+                ent = trial_path(name, j + 1, k, self.n_trials)
+                self.rec.log(ent, rr.SeriesLines(names=f"trial {k} · joint {j + 1}", colors=color), static=True)
+                self.rec.send_columns(ent, indexes=[self.time],
+                                      columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[0, :, j])))
+        self.rec.set_time("trial", sequence=k)
+        for j in range(self.n):
+            self.rec.log(f"at_trial/e_q/joint_{j + 1}",
+                         rr.BarChart(series["e_q"][0, :, j], abscissa=self.t, widths=self.bar_width, color=color))
+        self.metrics["max_abs_e_q"].append(trial.max_abs("e_q")[0])
+        self.metrics["rms_e_q"].append(trial.rms("e_q")[0])
+        self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
+
+    def close(self) -> Path:
+        """Log the per-trial metrics, finish the file and rename it into place."""
+        K = len(self.metrics["max_abs_e_q"])
+        trials = np.arange(1, K + 1)
+        trial = rr.TimeColumn("trial", sequence=trials)
+        for name, rows in self.metrics.items():
+            values = np.array(rows).reshape(K, self.n)
+            for j in range(self.n):
+                ent = f"metrics/{name}/joint_{j + 1}"
+                self.rec.log(ent, rr.SeriesLines(names=f"joint {j + 1}", colors=JOINT_COLORS[j % len(JOINT_COLORS)]),
+                             static=True)
+                self.rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=values[:, j]))
+                with np.errstate(divide="ignore"):
+                    log10 = np.maximum(np.log10(values[:, j]), -16.0)
+                self.rec.log(f"per_trial/log10_{name}/joint_{j + 1}",
+                             rr.BarChart(log10, abscissa=trials - 0.5, color=BAR_COLOR), static=True)
+        self.rec.flush()
+        self.rec.disconnect()
+        return self.file.commit()
+
+    def abort(self) -> None:
+        """Drop the recording (an error mid-run)."""
+        self.rec.disconnect()
+        self.file.discard()
+
+
+def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
+    """Write run.rrd of a whole history into ``out_dir`` and return its path (see :class:`RecordingWriter`)."""
+    writer = RecordingWriter(out_dir, keys, history.t, history.reference, max(history.n_trials, 1))
+    for trial in history.trials():
+        writer.add(trial)
+    return writer.close()

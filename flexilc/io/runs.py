@@ -7,11 +7,13 @@ from functools import cached_property
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 
-from flexilc.errors import ConfigError
-from flexilc.io.parquet import ERRORS_FILE, read_errors, read_summary
-from flexilc.io.runinfo import read_run_info
+from flexilc.errors import ConfigError, DivergenceError
+from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE, read_errors, read_summary
+from flexilc.io.runinfo import RUN_FILE, read_run_info
 
 
 @dataclass
@@ -42,12 +44,81 @@ class SavedRun:
         return OmegaConf.load(self.path / ".hydra" / "config.yaml")
 
 
-def find_runs(root: Path) -> list[SavedRun]:
-    """Every run directory at or below ``root`` (a run dir or a sweep dir), sorted by path."""
+#: Statuses of a run whose files are complete (a diverged run holds its finished trials).
+READABLE = ("complete", "diverged")
+_COLUMNS = {"trial", "joint", "max_abs_e_q", "rms_e_q", "learner", "scenario"}
+
+
+def check_run(path: Path) -> tuple[SavedRun | None, str]:
+    """(run, "") for a complete, readable run directory, else (None, why it is skipped)."""
+    try:
+        info = read_run_info(path)
+    except FileNotFoundError:
+        return None, f"no {RUN_FILE} (not a flexilc run, or killed before it started)"
+    except (OSError, ValueError) as exc:
+        return None, f"unreadable {RUN_FILE} ({' '.join(str(exc).split())[:80]})"
+    if not isinstance(info, dict) or "status" not in info:
+        return None, f"{RUN_FILE} is not a flexilc run record"
+    status = info["status"]
+    if status not in READABLE:
+        why = {"running": "status running: still running, or killed before its outputs were complete",
+               "failed": f"status failed: {info.get('error', 'see run.json')}",
+               "interrupted": f"status interrupted after {info.get('trials_completed', 0)} trials"}
+        return None, why.get(status, f"status {status!r}")
+    if not info.get("trials_completed"):
+        return None, f"status {status} with no finished trial ({info.get('diverged_reason') or 'nothing to show'})"
+    for name in (SUMMARY_FILE, ERRORS_FILE):
+        try:
+            schema = pq.read_schema(path / name)
+        except FileNotFoundError:
+            return None, f"{name} is missing although {RUN_FILE} says {status}"
+        except (OSError, pa.ArrowException) as exc:
+            return None, f"{name} is not readable Parquet ({' '.join(str(exc).split())[:80]})"
+        if name == SUMMARY_FILE and not _COLUMNS <= set(schema.names):
+            return None, f"{name} lacks the columns of a flexilc summary"
+    return SavedRun(path=path, info=info), ""
+
+
+def scan_runs(root: Path) -> tuple[list[SavedRun], list[tuple[Path, str]]]:
+    """Every readable run at or below ``root`` (a run dir or a sweep dir), sorted by path, and
+    the skipped directories with the reason, one per directory that looks like a run."""
     root = Path(root)
-    if not root.exists():
+    if not root.is_dir():
         raise ConfigError(f"no such directory: {root}")
-    dirs = [root] if (root / ERRORS_FILE).exists() else sorted(p.parent for p in root.rglob(ERRORS_FILE))
-    if not dirs:
-        raise ConfigError(f"no saved run (errors.parquet) at or below {root}")
-    return [SavedRun(path=d, info=read_run_info(d)) for d in dirs]
+    markers = (RUN_FILE, ERRORS_FILE, ".hydra")
+    if any((root / m).exists() for m in markers):
+        dirs = [root]
+    else:
+        dirs = sorted({p.parent for m in markers for p in root.rglob(m)})
+    runs, skipped = [], []
+    for d in dirs:
+        run, why = check_run(d)
+        if run is not None:
+            runs.append(run)
+        else:
+            skipped.append((d, why))
+    return runs, skipped
+
+
+def find_runs(root: Path, report=None) -> list[SavedRun]:
+    """The readable runs of :func:`scan_runs`; each skipped directory is passed to ``report(path, why)``
+    when some run is readable (otherwise the error names the first skipped one).
+
+    Raises
+    ------
+    ConfigError
+        If no readable run is there.
+    DivergenceError
+        If the only runs there diverged in their first trial (exit status 3, as for the run).
+    """
+    runs, skipped = scan_runs(root)
+    for path, why in skipped if runs and report is not None else ():  # with none readable, the error says why
+        report(path, why)
+    if not runs and skipped and all(why.startswith("status diverged") for _, why in skipped):
+        info = read_run_info(skipped[0][0])
+        raise DivergenceError(info.get("diverged_trial") or 1, info.get("diverged_t") or 0.0,
+                              f"{info.get('diverged_reason')}; no finished trial to draw in {root}")
+    if not runs:
+        detail = f"; skipped {len(skipped)}: {skipped[0][1]}" if skipped else ""
+        raise ConfigError(f"no complete saved run at or below {root}{detail}")
+    return runs

@@ -128,7 +128,7 @@ class HigherOrderILC:
         ndarray, shape (N, n)
             The learning input of the next trial, N·m.
         """
-        return self.update(past_inputs, [self.learning_error(e) for e in past_errors[: self.order]])
+        return self.update(past_inputs[: self.order], [self.learning_error(e) for e in past_errors[: self.order]])
 
     def update(self, past_inputs: Sequence[np.ndarray], past_eps: Sequence[np.ndarray]) -> np.ndarray:
         """Eq. 7 on the learning error itself: v_{k+1} = 𝒬[Σ A_i v_{k+1−i} + Σ B_i ε_{k+1−i}].

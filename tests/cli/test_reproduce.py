@@ -65,7 +65,7 @@ def test_figures_command_on_one_run(reproduced, tmp_path):
 
 def test_figures_on_a_dir_without_runs_is_one_line(tmp_path):
     res = flexilc("figures", str(tmp_path))
-    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "errors.parquet" in res.stderr
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1 and "no complete saved run" in res.stderr
 
 
 def test_view_without_display_says_how(tmp_path):

@@ -1,0 +1,196 @@
+"""A battery of bad inputs across the commands: each gives exit 2 (3 for divergence) and one line, never a traceback.
+
+(`flexilc learn-step`'s bad measured files are in tests/test_learn_step.py; the first run cases in
+tests/cli/test_run.py.)
+"""
+
+import json
+
+import pytest
+
+from tests.conftest import cli
+
+RUN = [  # (overrides, words the one line must contain)
+    (["lerner=third_order"], "did you mean `learner`"),
+    (["learner.ordr=3"], "did you mean `learner.order`"),
+    (["expriment=sec6_1_nominal_pd_q_first"], "did you mean `experiment`"),
+    (["experiment=no_such_preset"], "no_such_preset"),
+    (["hydra.run.dir=/dev/null/x"], "/dev/null/x"),
+    (["learner=pd_q_first", "learner.q_filter.order=0"], "learner.q_filter.order"),
+    (["learner=pd_q_first", "learner.q_filter.cutoff_hz=0.4", "learner.q_filter.order=6"], "numerically unstable"),
+    (["learner=pd_q_first", "learner.q_filter.cutoff_hz=600"], "learner.q_filter.cutoff_hz"),
+    (["learner.lead=100000"], "learner.lead"),
+    (["sim.dt=1e-9"], "GiB of memory"),
+    (["sim.memory_budget_gb=0"], "sim.memory_budget_gb"),
+    (["sim.T=-1"], "sim.T"),
+    (["sim.q_bound=0"], "sim.q_bound"),
+    (["scenario.delta=[1,2,3]"], "scenario.delta"),
+    (["scenario.noise.q=-1"], "scenario.noise.q"),
+    (["+scenario.plant_factors.m3=2"], "m3"),
+    (["plant.model=urdf"], "plant.m1 is not a parameter of plant.model=urdf"),
+    (["plant=planar_chain", "plant.n=0"], "plant.n"),
+    (["plant=planar_chain", "plant.m1=1"], "plant.m1 is not a parameter of plant.model=planar_chain"),
+    (["plant=urdf_ur5", "plant.robot=no_such_robot"], "no_such_robot"),
+    (["plant=urdf_ur5"], "reference.q0 has 2 entries"),
+    (["reference.omega=0"], "reference.omega"),
+    (["feedback.law=pid"], "feedback.law"),
+    (["feedback.k1=[1,2,3]"], "feedback.k1"),
+    (["output.progress=sometimes"], "output.progress"),
+    (["learner.B=[[1,2,3]]"], "learner.B"),
+    (["learner._target_=no.such.Class"], "no.such.Class"),
+    (["seed=-1"], "seed"),
+]
+
+
+@pytest.mark.parametrize("overrides,words", RUN, ids=[" ".join(o) for o, _ in RUN])
+def test_bad_run_inputs(capsys, tmp_path, overrides, words):
+    out = [] if any(o.startswith("hydra.run.dir") for o in overrides) else [f"hydra.run.dir={tmp_path / 'r'}"]
+    code, err = cli(capsys, "run", *overrides, *out)
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and words in lines[0] and "Traceback" not in err, err
+
+
+def saved_run(capsys, tmp_path, name="run", *extra):
+    run = tmp_path / name
+    code, err = cli(capsys, "run", "trials=2", f"hydra.run.dir={run}", *extra)
+    assert code in (0, 3), err
+    return run
+
+
+def case_corrupt_parquet(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    (run / "errors.parquet").write_bytes(b"PAR1 garbage")
+    return ["figures", run], "errors.parquet is not readable Parquet"
+
+
+def case_foreign_parquet(capsys, tmp_path):
+    import pandas as pd
+    run = saved_run(capsys, tmp_path)
+    pd.DataFrame({"a": [1]}).to_parquet(run / "summary.parquet")
+    return ["figures", run], "lacks the columns"
+
+
+def case_garbage_run_json(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    (run / "run.json").write_text("{not json")
+    return ["figures", run], "unreadable run.json"
+
+
+def case_foreign_run_json(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    (run / "run.json").write_text(json.dumps([1, 2]))
+    return ["figures", run], "not a flexilc run record"
+
+
+def case_figures_nothing_there(capsys, tmp_path):
+    (tmp_path / "empty").mkdir()
+    return ["figures", tmp_path / "empty"], "no complete saved run"
+
+
+def case_figures_no_such_dir(capsys, tmp_path):
+    return ["figures", tmp_path / "nope"], "no such directory"
+
+
+def case_figures_out_is_a_file(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    (tmp_path / "file").write_text("x")
+    return ["figures", run, "--out", tmp_path / "file"], "File exists"
+
+
+def case_figures_diverged_in_trial_1(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path, "div", "feedback=paper_literal")
+    return ["figures", run], "diverged"
+
+
+def case_view_truncated(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    data = (run / "run.rrd").read_bytes()
+    (tmp_path / "cut.rrd").write_bytes(data[: len(data) // 2])
+    return ["view", tmp_path / "cut.rrd"], "not a complete Rerun recording"
+
+
+def case_view_run_json(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    return ["view", run / "run.json"], "not a Rerun recording"
+
+
+def case_view_incomplete_run(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    info = json.loads((run / "run.json").read_text())
+    (run / "run.json").write_text(json.dumps({**info, "status": "running"}))
+    return ["view", run], "status running"
+
+
+def case_view_no_recording(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path, "norrd", "output.rerun=false")
+    return ["view", run], "no Rerun recording"
+
+
+def case_view_bad_tab(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    return ["view", run, "--screenshot", tmp_path / "x.png", "--tab", "nope"], "unknown tab"
+
+
+def case_view_missing(capsys, tmp_path):
+    return ["view", tmp_path / "nope"], "no such file or directory"
+
+
+def case_bench_diverging(capsys, tmp_path):
+    return ["bench", "feedback=paper_literal"], "diverged"
+
+
+def case_bench_misspelt(capsys, tmp_path):
+    return ["bench", "lerner=x"], "did you mean `learner`"
+
+
+def case_bench_bad_type(capsys, tmp_path):
+    return ["bench", "sim.dt=abc"], "sim.dt"
+
+
+def case_analyze_memory(capsys, tmp_path):
+    return ["analyze", "learner=pd_q_first", "sim.dt=1e-4", f"hydra.run.dir={tmp_path / 'a'}"], "lifted Q-filter"
+
+
+def case_analyze_unknown_learner(capsys, tmp_path):
+    return ["analyze", "learner=fourth_order", f"hydra.run.dir={tmp_path / 'a'}"], "fourth_order"
+
+
+def case_analyze_diverging(capsys, tmp_path):
+    return ["analyze", "feedback=paper_literal", f"hydra.run.dir={tmp_path / 'a'}"], "diverged"
+
+
+def case_reproduce_learner(capsys, tmp_path):
+    return ["reproduce", "--out", tmp_path / "r", "learner=first_order"], "would change that"
+
+
+def case_reproduce_experiment(capsys, tmp_path):
+    return ["reproduce", "--out", tmp_path / "r", "experiment=sec6_1_nominal_pd_q_first"], "would change that"
+
+
+def case_reproduce_few_trials(capsys, tmp_path):
+    return ["reproduce", "--out", tmp_path / "r", "trials=2"], "means nothing"
+
+
+def case_run_into_a_used_dir(capsys, tmp_path):
+    run = saved_run(capsys, tmp_path)
+    return ["run", "trials=3", f"hydra.run.dir={run}"], "holds another run"
+
+
+def case_learn_step_bad_out(capsys, tmp_path):
+    return ["learn-step", "--state", tmp_path / "s", "--out", tmp_path / "v.xlsx"], "unknown format"
+
+
+OTHER = [f for name, f in sorted(globals().items()) if name.startswith("case_")]
+
+
+@pytest.mark.parametrize("case", OTHER, ids=[f.__name__[5:] for f in OTHER])
+def test_bad_inputs_to_other_commands(capsys, tmp_path, case):
+    args, words = case(capsys, tmp_path)
+    code, err = cli(capsys, *args)
+    lines = err.strip().splitlines()
+    expected = 3 if words == "diverged" else 2
+    assert code == expected and len(lines) == 1 and words in lines[0] and "Traceback" not in err, (code, err)
+
+
+def test_the_battery_has_at_least_40_cases():
+    assert len(RUN) + len(OTHER) >= 40
