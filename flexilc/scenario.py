@@ -18,7 +18,7 @@ class Scenario:
     name : str
         Scenario name, stored with the results.
     delta : tuple of float
-        Initial link-angle error δ, rad, shape (n,): q(0) = q_d(0) + δ in every trial.
+        Initial link-angle error δ, rad, shape (n,), or empty for none: q(0) = q_d(0) + δ in every trial.
     plant_factors : dict of str to float
         Factors applied to nominal plant parameters to make the true plant,
         e.g. ``{"m2": 1.2}`` (section 6.3). The learner keeps its nominal gains.
@@ -29,7 +29,7 @@ class Scenario:
     """
 
     name: str = "nominal"
-    delta: tuple = (0.0, 0.0)
+    delta: tuple = ()
     plant_factors: dict = field(default_factory=dict)
     noise_std: tuple = (0.0, 0.0, 0.0)
 

@@ -74,6 +74,8 @@ def test_round_trip_with_measurement_noise_stays_within_its_effect(capsys, tmp_p
     measured, _ = play_arm(capsys, tmp_path, overrides, noise=noise)
     simulated = flexilc_run(capsys, tmp_path, overrides)
     a, b = max_e_q(measured), max_e_q(simulated)
+    print("max|e_q| per trial, learn-step with noisy logs:", np.array2string(a, precision=4))
+    print("max|e_q| per trial, flexilc run (its own noise):", np.array2string(b, precision=4))
     # learn-step sees (and stores) the noisy errors; the run stores the true ones
     assert np.all(np.abs(a - b) <= 0.1 * b + 5 * noise[0]), (a, b)
     assert a[-1] < 0.1 * a[0]

@@ -104,9 +104,12 @@ class ClosedLoop:
         return v if self.feedforward is None else np.ascontiguousarray(v + self.feedforward)
 
     def initial_state(self, delta=None) -> np.ndarray:
-        """x(0): links at q_d(0) + δ, at rest, rotors deflected by gravity (MODEL.md), shape (4n,)."""
+        """x(0): links at q_d(0) + δ, at rest, rotors deflected by gravity (MODEL.md), shape (4n,).
+
+        ``delta`` (rad): None or empty for none, one number for every joint, or one per joint."""
         qd0 = self.reference.sample(np.zeros(1))[0][0]
-        delta = np.zeros(self.n_joints) if delta is None else np.asarray(delta, dtype=float)
+        n = self.n_joints
+        delta = np.zeros(n) if delta is None or len(delta) == 0 else np.broadcast_to(np.asarray(delta, dtype=float), (n,))
         return self.plant.rest_state(qd0 + delta)
 
     def simulate(self, x0: np.ndarray, v: np.ndarray) -> TrialResult:

@@ -37,3 +37,10 @@ def test_urdf_ur5_preset_learns(tmp_path):
     _, summary = run(tmp_path / "ur5", "experiment=urdf_ur5", "trials=3")
     first, third = per_joint(summary, 1), per_joint(summary, 3)
     assert len(first) == 6 and np.all(third <= 0.5 * first), (first, third)
+
+
+def test_analyze_works_on_a_three_link_arm(tmp_path):
+    res = subprocess.run(["flexilc", "analyze", "experiment=planar_chain3", "trials=3", f"hydra.run.dir={tmp_path}"],
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert "spectral radius" in res.stdout and (tmp_path / "analysis.json").exists()

@@ -131,3 +131,15 @@ def test_eq9_violation_is_a_warning_in_stderr_and_run_json(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "eq. 9 does not hold" in res.stderr
     assert "eq. 9" in json.loads((out / "run.json").read_text())["warnings"][0]
+
+
+def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(tmp_path):
+    """20 trials with noise cross a row-group boundary (16 trials); both files read back equal, bit for bit."""
+    for name in ("a", "b"):
+        res = flexilc("run", "scenario=disturbance", "learner=pd_q_first", "trials=20", "output.rerun=false",
+                      f"hydra.run.dir={tmp_path / name}")
+        assert res.returncode == 0, res.stderr
+    for table in ("errors.parquet", "summary.parquet"):
+        a, b = pd.read_parquet(tmp_path / "a" / table), pd.read_parquet(tmp_path / "b" / table)
+        pd.testing.assert_frame_equal(a, b, check_exact=True)
+    assert pd.read_parquet(tmp_path / "a" / "errors.parquet").trial.nunique() == 20
