@@ -36,4 +36,4 @@ hydra:
     dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${flexilc_uid:}_${learner.name}_${scenario.name}
   sweep:
     dir: outputs/multirun/${now:%Y-%m-%d_%H-%M-%S}_${flexilc_uid:}
-    subdir: ${hydra.job.num}_${learner.name}_${scenario.name}
+    subdir: ${hydra.job.num}_${flexilc_dirname:${hydra.job.override_dirname}}  # what differs, filesystem-safe

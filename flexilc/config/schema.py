@@ -7,6 +7,8 @@ physical sense later, when :mod:`flexilc.config.build` makes the core objects.
 
 from __future__ import annotations
 
+import hashlib
+import re
 import uuid
 from dataclasses import dataclass, field
 from typing import Any
@@ -185,6 +187,18 @@ def register() -> None:
     ConfigStore.instance().store(name="base_config", node=Config)
     if not OmegaConf.has_resolver("flexilc_uid"):
         OmegaConf.register_new_resolver("flexilc_uid", lambda: uuid.uuid4().hex[:6], use_cache=True)
+    if not OmegaConf.has_resolver("flexilc_dirname"):
+        OmegaConf.register_new_resolver("flexilc_dirname", job_dirname)
+
+
+def job_dirname(overrides: str, limit: int = 80) -> str:
+    """A sweep job's folder name from Hydra's ``override_dirname`` (``learner=x,seed=3``): characters
+    other than letters, digits and ``._=,+-`` become ``-``; a name longer than ``limit`` is cut and ends
+    in 8 hex digits of a hash of the whole, so it stays unique. No override gives ``defaults``."""
+    safe = re.sub(r"[^A-Za-z0-9._=,+-]", "-", str(overrides)) or "defaults"
+    if len(safe) > limit:
+        safe = f"{safe[:limit - 9]}~{hashlib.sha1(safe.encode()).hexdigest()[:8]}"
+    return safe
 
 
 @dataclass

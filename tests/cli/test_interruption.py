@@ -81,14 +81,15 @@ def test_a_killed_multirun_job_is_named_and_the_finished_ones_render(tmp_path):
     sweep = tmp_path / "sweep"
     proc = start("-m", "learner=pd_q_first", "trials=3,2000,3", "output.rerun=false", "output.progress=never",
                  f"hydra.sweep.dir={sweep}")
-    wait_for(lambda: status(sweep / "1_pd_q_first_nominal") == "running")
+    job = "1_learner=pd_q_first,output.progress=never,output.rerun=False,trials=2000"  # the overrides name the folder
+    wait_for(lambda: status(sweep / job) == "running")
     time.sleep(0.5)
     proc.kill()
     proc.wait()
     res = figures(sweep, tmp_path)
     assert res.returncode == 0, res.stderr
     skipped = [line for line in res.stderr.splitlines() if line.startswith("flexilc: skipped")]
-    assert len(skipped) == 1 and "1_pd_q_first_nominal" in skipped[0] and "status running" in skipped[0]
+    assert len(skipped) == 1 and job in skipped[0] and "status running" in skipped[0]
     assert list((tmp_path / "fig").glob("*.png"))
 
 

@@ -60,3 +60,12 @@ def test_gains_may_be_per_joint():
     assert law.B.tolist() == [[0.5, 0.25]] and law.A.tolist() == [[1.0, 1.0]]
     with pytest.raises(Exception, match="learner.B"):
         setup_for("learner=first_order", "learner.B=[[0.5,0.25,1.0]]")
+
+
+def test_job_dirname_is_safe_short_and_unique():
+    from flexilc.config.schema import job_dirname
+    assert job_dirname("learner=pd_q_first,seed=3") == "learner=pd_q_first,seed=3"
+    assert job_dirname("") == "defaults"
+    assert job_dirname("plant.path=/a/b c,reference.q0=[1,2]") == "plant.path=-a-b-c,reference.q0=-1,2-"
+    long_a, long_b = "x=" + "a" * 200, "x=" + "a" * 199 + "b"
+    assert len(job_dirname(long_a)) == 80 and job_dirname(long_a) != job_dirname(long_b)
