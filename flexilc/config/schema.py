@@ -75,7 +75,7 @@ class ErrorConfig:
 
 @dataclass
 class QFilterConfig:
-    """Zero-phase Butterworth Q-filter; ``cutoff_hz: null`` switches it off."""
+    """Zero-phase Butterworth Q-filter in second-order sections (order 1 … 12 per pass); ``cutoff_hz: null`` switches it off."""
     cutoff_hz: float | None = None
     order: int = 2
 

@@ -1,12 +1,16 @@
 """Zero-phase low-pass Q-filter for the learning update.
 
-A Butterworth filter applied forward and backward (``scipy.signal.filtfilt``): no phase
-lag, magnitude |Q(e^{jω})|², which is what a convergence check must use.
+A Butterworth filter in second-order sections applied forward and backward
+(``scipy.signal.sosfiltfilt``): no phase lag, magnitude |Q(e^{jω})|², which is what a
+convergence check must use. Second-order sections keep every order the schema accepts
+(1 … :data:`MAX_ORDER`) numerically stable; the transfer-function (b, a) form of a 6th-order
+filter at 0.4 Hz / 1 kHz already has a pole outside the unit circle (modulus 1.0017).
 
-The edges use Gustafsson's initial conditions (``method="gust"``). filtfilt's default odd
-padding of a few samples is far too short for a cutoff this low relative to the sample rate:
-on 3001 samples at 0.4 Hz / 1 kHz it gives the lifted filter matrix a 2-norm of 16 (the
-edges amplify), against 1.01 with Gustafsson's method.
+The edges: the signal is extended by its mirror image (``padtype="even"``) over N − 1 samples,
+the longest extension there is. Short odd padding (filtfilt's default of a few samples) makes the
+edges amplify: on 3001 samples the lifted filter matrix has a 2-norm of 4.87 at 4 Hz and 16.1 at
+0.4 Hz. The long even extension gives 1.0003 and 1.0001 (Gustafsson's initial conditions, which
+need the (b, a) form, gave 1.0039 and 1.0105).
 """
 
 from __future__ import annotations
@@ -18,6 +22,9 @@ from scipy import signal
 
 from flexilc.errors import ConfigError
 
+#: Highest Butterworth order of one pass.
+MAX_ORDER = 12
+
 
 @dataclass(frozen=True)
 class ZeroPhaseLowPass:
@@ -28,7 +35,7 @@ class ZeroPhaseLowPass:
     cutoff_hz : float
         −3 dB frequency of one pass, Hz (0 < cutoff < Nyquist).
     order : int
-        Butterworth order of one pass (≥ 1).
+        Butterworth order of one pass (1 … :data:`MAX_ORDER`).
     dt : float
         Sample time, s.
     key : str
@@ -39,32 +46,31 @@ class ZeroPhaseLowPass:
     order: int
     dt: float
     key: str = "learner.q_filter"
-    _ba: tuple = field(init=False, repr=False, compare=False)
+    _sos: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         nyquist = 0.5 / self.dt
         if not 0 < self.cutoff_hz < nyquist:
             raise ConfigError(f"{self.key}.cutoff_hz must be in (0, {nyquist:g}) Hz, got {self.cutoff_hz}")
-        if self.order < 1:
-            raise ConfigError(f"{self.key}.order must be ≥ 1, got {self.order}")
-        b, a = signal.butter(self.order, self.cutoff_hz / nyquist)
-        pole = float(np.abs(np.roots(a)).max())
-        if not pole < 1.0 - 1e-9:  # Gustafsson's edges need the (b, a) form, which degrades at high order
-            raise ConfigError(f"{self.key}: order {self.order} at {self.cutoff_hz:g} Hz is numerically unstable "
-                              f"in transfer-function form (largest pole modulus {pole:.6f}); lower the order or raise "
-                              "the cutoff")
-        object.__setattr__(self, "_ba", (b, a))
+        if not 1 <= self.order <= MAX_ORDER:
+            raise ConfigError(f"{self.key}.order must be in 1 … {MAX_ORDER}, got {self.order}")
+        sos = signal.butter(self.order, self.cutoff_hz / nyquist, output="sos")
+        object.__setattr__(self, "_sos", sos)
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Poles of one pass in the z-plane (all inside the unit circle), section by section."""
+        return np.concatenate([np.roots(section[3:]) for section in self._sos])
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Filter along time (axis 0); ``x`` has shape (N, ...)."""
-        b, a = self._ba
-        return signal.filtfilt(b, a, x, axis=0, method="gust")
+        """Filter along time (axis 0); ``x`` has shape (N, ...) with N ≥ 2."""
+        x = np.asarray(x, dtype=float)
+        return signal.sosfiltfilt(self._sos, x, axis=0, padtype="even", padlen=x.shape[0] - 1)
 
     def gain(self, omega: np.ndarray) -> np.ndarray:
         """|Q(e^{jωdt})| of the whole zero-phase filter, i.e. the one-pass magnitude squared.
 
         ``omega`` in rad/s.
         """
-        b, a = self._ba
-        _, h = signal.freqz(b, a, worN=np.asarray(omega) * self.dt)
+        _, h = signal.sosfreqz(self._sos, worN=np.asarray(omega) * self.dt)
         return np.abs(h) ** 2

@@ -17,7 +17,7 @@ RUN = [  # (overrides, words the one line must contain)
     (["experiment=no_such_preset"], "no_such_preset"),
     (["hydra.run.dir=/dev/null/x"], "/dev/null/x"),
     (["learner=pd_q_first", "learner.q_filter.order=0"], "learner.q_filter.order"),
-    (["learner=pd_q_first", "learner.q_filter.cutoff_hz=0.4", "learner.q_filter.order=6"], "numerically unstable"),
+    (["learner=pd_q_first", "learner.q_filter.order=13"], "learner.q_filter.order must be in 1"),
     (["learner=pd_q_first", "learner.q_filter.cutoff_hz=600"], "learner.q_filter.cutoff_hz"),
     (["learner.lead=100000"], "learner.lead"),
     (["sim.dt=1e-9"], "GiB of memory"),

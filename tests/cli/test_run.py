@@ -3,6 +3,7 @@
 import json
 import subprocess
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -102,11 +103,14 @@ def test_multirun_writes_six_result_sets(tmp_path):
     assert len(seen) == 6 and (sweep / "multirun.yaml").exists()
 
 
-def test_an_unstable_q_filter_realisation_is_refused(tmp_path):
+def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(tmp_path):
+    """Order 6 at 0.4 Hz had a (b, a) pole of modulus 1.0017; in second-order sections it is a sound filter."""
     res = flexilc("run", "learner=pd_q_first", "learner.q_filter.order=6", "learner.q_filter.cutoff_hz=0.4",
-                  f"hydra.run.dir={tmp_path}")
-    assert res.returncode == 2 and "learner.q_filter: order 6" in res.stderr
-    assert len(res.stderr.strip().splitlines()) == 1
+                  "trials=5", "output.rerun=false", f"hydra.run.dir={tmp_path}")
+    assert res.returncode == 0, res.stderr
+    summary = pd.read_parquet(tmp_path / "summary.parquet")
+    peak = summary.groupby("trial").max_abs_e_q.max()
+    assert np.isfinite(peak).all() and peak.iloc[-1] < peak.iloc[0]
 
 
 def test_bench_on_a_diverging_loop_exits_3_not_nan():

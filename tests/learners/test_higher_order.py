@@ -72,8 +72,31 @@ def test_invalid_learners_are_rejected():
         ZeroPhaseLowPass(cutoff_hz=600.0, order=2, dt=1e-3)
 
 
-def test_a_q_filter_unstable_in_transfer_function_form_is_refused():
-    # Butterworth order 6 at 0.4 Hz / 1 kHz: (b, a) has a pole of modulus 1.0017 (was a silently wrong run)
-    with pytest.raises(ConfigError, match="order 6 at 0.4 Hz is numerically unstable"):
-        ZeroPhaseLowPass(cutoff_hz=0.4, order=6, dt=1e-3)
-    assert ZeroPhaseLowPass(cutoff_hz=4.0, order=2, dt=1e-3)(np.ones((50, 2))).shape == (50, 2)
+@pytest.mark.parametrize("cutoff_hz", [0.4, 4.0, 40.0])
+def test_every_q_filter_order_is_stable_and_never_amplifies(cutoff_hz):
+    """Orders 1 … MAX_ORDER: poles inside the unit circle, |H|² ≤ 1 + 1e-9, bounded output over 30 s.
+    (Order 6 at 0.4 Hz had a pole of modulus 1.0017 in (b, a) form: a silently wrong run.)"""
+    from flexilc.learners.q_filter import MAX_ORDER
+    dt = 1e-3
+    x = np.random.default_rng(0).uniform(-1, 1, (30001, 1))
+    for order in range(1, MAX_ORDER + 1):
+        Q = ZeroPhaseLowPass(cutoff_hz=cutoff_hz, order=order, dt=dt)
+        assert np.abs(Q.poles).max() < 1.0, order
+        omega = np.linspace(0, np.pi / dt, 20001)
+        assert Q.gain(omega).max() <= 1.0 + 1e-9, order
+        y = Q(x)
+        assert np.all(np.isfinite(y)) and np.abs(y).max() <= 1.5, (order, np.abs(y).max())
+    with pytest.raises(ConfigError, match="order must be in 1"):
+        ZeroPhaseLowPass(cutoff_hz=4.0, order=MAX_ORDER + 1, dt=dt)
+
+
+def test_the_lifted_q_filter_does_not_amplify_at_the_edges():
+    Q = ZeroPhaseLowPass(cutoff_hz=4.0, order=2, dt=1e-3)(np.eye(3001))
+    assert np.linalg.norm(Q, 2) < 1.001
+
+
+def test_pd_q_first_with_a_sixth_order_q_filter_converges():
+    from flexilc.experiment import Experiment
+    h = Experiment.from_overrides("learner=pd_q_first", "learner.q_filter.order=6", "trials=10").run()
+    peak = h.max_abs("e_q").max(axis=1)
+    assert h.status == "complete" and peak[-1] < 0.05 * peak[0], peak
