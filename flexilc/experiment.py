@@ -113,7 +113,7 @@ class Experiment:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet``, ``summary.parquet``,
         ``run.rrd`` (if ``rerun``) and ``run.json`` (the run keys, status and ``info``); returns the file names."""
         outcome = RunStatus(trials_completed=history.n_trials, **{k: getattr(history, k) for k in RunStatus().fields()})
-        return self._write(out_dir, history.trials(), outcome, rerun, info)
+        return self._write(out_dir, history.trials(), outcome, rerun, info, planned=max(self.trials, history.n_trials))
 
     def run_to(self, out_dir: str | Path, rerun: bool = True, on_trial: Callable[[int], None] | None = None,
                should_stop: Callable[[], bool] | None = None, **info) -> RunStatus:
@@ -127,10 +127,12 @@ class Experiment:
                 yield trial
                 if on_trial is not None:
                     on_trial(trial.first_trial)
-        self._write(out_dir, counted(), outcome, rerun, info)
+        self._write(out_dir, counted(), outcome, rerun, info, planned=self.trials)
         return outcome
 
-    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, info: dict) -> list[str]:
+    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, info: dict, planned: int) -> list[str]:
+        """Feed ``trials`` (one-trial histories) to the Parquet and Rerun writers, then write run.json;
+        ``planned`` is the number of trials the recording is laid out for."""
         from flexilc.io.parquet import ParquetWriter
         from flexilc.io.rerun_log import RecordingWriter
         from flexilc.io.runinfo import RUN_FILE, write_run_info
@@ -141,7 +143,7 @@ class Experiment:
         empty = History.empty(grid.t, np.stack(self.loop.reference.sample(grid.t)), self.keys)
         writers = [ParquetWriter(out_dir, self.keys, empty)]
         if rerun:
-            writers.append(RecordingWriter(out_dir, self.keys, empty.t, empty.reference, self.trials))
+            writers.append(RecordingWriter(out_dir, self.keys, empty.t, empty.reference, planned))
         last = None
         try:
             for trial in trials:

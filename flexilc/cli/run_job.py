@@ -39,8 +39,14 @@ def execute(cfg: DictConfig, out_dir: Path) -> tuple[RunStatus, dict]:
     for message in exp.warnings:
         print(f"flexilc: warning: {message}", file=sys.stderr)
     with StopRequest() as stop:  # a signal ends the run after the current trial; the writes complete
-        with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
-            outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, on_trial=lambda k: bar.update(), should_stop=stop)
+        try:
+            with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
+                outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, on_trial=lambda k: bar.update(), should_stop=stop)
+        except Exception as exc:  # the outputs were dropped; say so instead of leaving `running`
+            write_run_info(out_dir, {**exp.keys, "status": "failed", "output_dir": str(out_dir),
+                                     "error": f"{type(exc).__name__}: {exc}",
+                                     "wall_time_s": round(time.perf_counter() - started, 3)})
+            raise
         info = read_run_info(out_dir)  # complete; add what is known only now
         info.update(wall_time_s=round(time.perf_counter() - started, 3), signal=stop.name or None)
         write_run_info(out_dir, info)
