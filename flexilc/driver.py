@@ -127,10 +127,7 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
             on_trial(trial.first_trial)
     ref = np.stack(loop.reference.sample(loop.grid.t))
     if not kept:
-        history = History.empty(loop.grid.t, ref)
-        history.status, history.diverged_trial = outcome.status, outcome.diverged_trial
-        history.diverged_t, history.diverged_reason = outcome.diverged_t, outcome.diverged_reason
-        return history
+        return History.empty(loop.grid.t, ref, **outcome.fields())
     return History(t=loop.grid.t, x=np.concatenate([h.x for h in kept]), ddq=np.concatenate([h.ddq for h in kept]),
                    u=np.concatenate([h.u for h in kept]), v=np.concatenate([h.v for h in kept]),
                    errors=np.concatenate([h.errors for h in kept]), reference=ref, **outcome.fields())

@@ -49,8 +49,9 @@ class Experiment:
         What the build found questionable but allowed (e.g. eq. 9 does not hold), as data.
     config : DictConfig or None
         The composed config it was built from, if any (saved as ``.hydra/config.yaml`` by the CLI).
-    memory_budget : int or None
-        Bytes :meth:`analyze` may plan to allocate (``sim.memory_budget_gb``); None = half the machine.
+    memory_budget_gb : float or None
+        Memory :meth:`run` and :meth:`analyze` may plan to allocate, GiB (``sim.memory_budget_gb``);
+        None = half the machine.
     """
 
     nominal: ClosedLoop
@@ -62,7 +63,7 @@ class Experiment:
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     warnings: tuple = ()
     config: object = None
-    memory_budget: int | None = None
+    memory_budget_gb: float | None = None
 
     @classmethod
     def from_config(cls, cfg) -> Experiment:
@@ -84,7 +85,7 @@ class Experiment:
         from flexilc.memory import budget_bytes, check_memory, run_estimate
 
         N, n = self.loop.grid.n_samples, self.loop.n_joints
-        check_memory(run_estimate(self.trials, N, n), budget_bytes(None) if self.memory_budget is None else self.memory_budget,
+        check_memory(run_estimate(self.trials, N, n), budget_bytes(self.memory_budget_gb),
                      f"{self.trials} trials of {N} samples × {n} joints held in memory", "lower trials or use run_to()")
         history = run_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, on_trial=on_trial,
                              should_stop=should_stop)
@@ -104,8 +105,8 @@ class Experiment:
         N, n = self.nominal.grid.n_samples, self.nominal.n_joints
         lifted_q = isinstance(self.learner, HigherOrderILC) and self.learner.q_filter is not None
         estimate = run_estimate(trials, N, n) + (q_filter_estimate(N) if lifted_q else 0.0)
-        budget = budget_bytes(None) if self.memory_budget is None else self.memory_budget
-        check_memory(estimate, budget, f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
+        check_memory(estimate, budget_bytes(self.memory_budget_gb),
+                     f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
                      "raise sim.dt, shorten sim.T or lower trials")
         return analyze(self, trials=trials) if isinstance(self.learner, HigherOrderILC) else analyze_any(self, trials)
 
@@ -147,7 +148,6 @@ class Experiment:
         last = None
         try:
             for trial in trials:
-                trial.keys = self.keys
                 for writer in writers:
                     writer.add(trial)
                 last = trial

@@ -67,12 +67,13 @@ class History:
         return self.v.shape[2]
 
     @classmethod
-    def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None) -> History:
-        """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n)."""
+    def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None, **status) -> History:
+        """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n); ``status`` sets
+        ``status`` and the divergence fields."""
         N, n = reference.shape[1], reference.shape[2]
         return cls(t=t, x=np.empty((0, N, 4 * n)), ddq=np.empty((0, N, n)), u=np.empty((0, N, n)),
                    v=np.empty((0, N, n)), errors=np.empty((0, 3, N, n)), reference=reference,
-                   keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}))
+                   keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}), **status)
 
     @property
     def trial_numbers(self) -> np.ndarray:

@@ -75,7 +75,8 @@ def _read_table(path: Path) -> pd.DataFrame:
     raise ConfigError(f"{path}: unknown format {suffix or '(no suffix)'}; use .parquet or .csv")
 
 
-def _check_columns(path: Path, df: pd.DataFrame) -> None:
+def _numeric_columns(path: Path, df: pd.DataFrame) -> pd.DataFrame:
+    """The known columns of ``df`` as numbers, after checking names, presence and every value."""
     for col in df.columns:
         m = _UNIT_SUFFIX.match(str(col))
         if m and str(col) not in UNITS:
@@ -87,13 +88,15 @@ def _check_columns(path: Path, df: pd.DataFrame) -> None:
                           f"found {', '.join(map(str, df.columns)) or 'no columns'})")
     if df.empty:
         raise ConfigError(f"{path}: the file has the columns but no rows")
+    numeric = {}
     for col in [c for c in (*REQUIRED, *OPTIONAL) if c in df.columns]:
-        values = pd.to_numeric(df[col], errors="coerce")
-        bad = np.flatnonzero(~np.isfinite(values.to_numpy(dtype=float)))
+        numeric[col] = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+        bad = np.flatnonzero(~np.isfinite(numeric[col]))
         if bad.size:
             raw = df[col].iloc[bad[0]]
             shown = "NaN or empty" if pd.isna(raw) else repr(str(raw))
             raise ConfigError(f"{path}: column {col!r}, row {bad[0]}: {shown}, not a finite number")
+    return pd.DataFrame(numeric)
 
 
 def read_measured(path: str | Path, grid: TimeGrid, n_joints: int, q_bound: float, derive: dict,
@@ -118,9 +121,7 @@ def read_measured(path: str | Path, grid: TimeGrid, n_joints: int, q_bound: floa
         gets finite numbers); ``MeasuredTrial.derived`` says which.
     """
     path = Path(path)
-    df = _read_table(path)
-    _check_columns(path, df)
-    df = df[[c for c in (*REQUIRED, *OPTIONAL) if c in df.columns]].apply(pd.to_numeric).reset_index(drop=True)
+    df = _numeric_columns(path, _read_table(path))
     joints = np.sort(df["joint"].unique())
     expected = np.arange(1, n_joints + 1)
     extra = np.setdiff1d(joints, expected)
