@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import inspect
+import types
 import typing
 
 import numpy as np
@@ -45,14 +46,6 @@ def build_plant(cfg):
     missing = [k for k, par in accepted.items() if par.default is inspect.Parameter.empty and k not in params]
     if missing:
         raise ConfigError(f"plant.{missing[0]} is required by plant.model={model}")
-    for key, value in params.items():
-        if isinstance(value, list) and key != "joints":
-            try:
-                ok = np.asarray(value, dtype=float).ndim == 1
-            except (TypeError, ValueError):
-                ok = False
-            if not ok:
-                raise ConfigError(f"plant.{key} must be a flat list of numbers (one per joint), got {value}")
     return make(**params)
 
 
@@ -158,8 +151,15 @@ def build_scenario(cfg, n: int) -> Scenario:
                     noise_std=(noise["q"], noise["dq"], noise["ddq"]))
 
 
+def _is_number_list(hint) -> bool:
+    """Whether a schema type is ``list[float]`` (or ``list[float] | None``)."""
+    args = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
+    return any(typing.get_origin(a) is list and typing.get_args(a) == (float,) for a in args)
+
+
 def check_keys(cfg, schema=Config, prefix: str = "") -> None:
-    """Reject keys that the schema does not know (Hydra lets ``+key=value`` add any key)."""
+    """Reject keys that the schema does not know (Hydra lets ``+key=value`` add any key), and nested
+    lists where the schema wants a flat list of numbers (OmegaConf lets ``key=[[1,2]]`` through)."""
     hints = typing.get_type_hints(schema)
     known = {f.name for f in dataclasses.fields(schema)}
     for key in cfg.keys():
@@ -168,6 +168,10 @@ def check_keys(cfg, schema=Config, prefix: str = "") -> None:
                               f"{', '.join(sorted(known))})")
         if dataclasses.is_dataclass(hints[key]):
             check_keys(cfg[key], hints[key], f"{prefix}{key}.")
+        elif _is_number_list(hints[key]) and cfg[key] is not None:
+            values = list(cfg[key])
+            if any(not isinstance(v, (int, float)) or isinstance(v, bool) for v in values):
+                raise ConfigError(f"{prefix}{key} must be a flat list of numbers, got {_plain(cfg[key])}")
 
 
 def build_run(cfg) -> Experiment:
@@ -209,4 +213,5 @@ def build_run(cfg) -> Experiment:
                      "(the law then has no integral action on the input)")
     keys = {"learner": str(cfg.learner.name), "scenario": scenario.name, "seed": int(cfg.seed)}
     return Experiment(nominal=nominal, loop=loop, learner=learner, scenario=scenario, trials=int(cfg.trials),
-                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg, memory_budget=budget)
+                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg,
+                      memory_budget_gb=cfg.sim.memory_budget_gb)

@@ -26,6 +26,7 @@ RUN = [  # (overrides, words the one line must contain)
     (["sim.q_bound=0"], "sim.q_bound"),
     (["scenario.delta=[1,2,3]"], "scenario.delta"),
     (["scenario.noise.q=-1"], "scenario.noise.q"),
+    (["scenario.delta=[[1,2]]"], "scenario.delta must be a flat list of numbers"),
     (["+scenario.plant_factors.m3=2"], "m3"),
     (["plant.model=urdf"], "plant.m1 is not a parameter of plant.model=urdf"),
     (["plant=planar_chain", "plant.n=0"], "plant.n"),
