@@ -8,6 +8,7 @@ defaults:
   - scenario: nominal
   - reference: paper
   - experiment: null   # named presets in experiments/, e.g. experiment=sec6_1_nominal_pd_q_first
+  - override hydra/sweeper: flexilc  # Hydra's basic sweeper, checking big sweeps quickly (hydra_plugins/flexilc_sweeper)
 
 trials: 30             # number of learning trials (≥ 1); the first runs with v = 0
 seed: 0                # seed of the measurement noise
@@ -26,12 +27,16 @@ measured:              # how `flexilc learn-step` reads a measured trial of a re
 
 output:
   rerun: true          # write run.rrd (Rerun recording) beside the Parquet files
+  histories: all       # errors.parquet keeps: all (every trial), last (the last trial), summary (none; summary.parquet only)
   progress: auto       # progress bar: auto (only on a terminal), always, never
 
 hydra:
   job:
     name: flexilc
     chdir: false
+    config:
+      override_dirname:  # sweep folder names: what differs, without the keys that only shape the outputs
+        exclude_keys: [output.rerun, output.histories, output.progress]
   run:
     dir: outputs/runs/${now:%Y-%m-%d_%H-%M-%S}_${flexilc_uid:}_${learner.name}_${scenario.name}
   sweep:

@@ -31,6 +31,9 @@ class DivergenceError(RuntimeError):
         self.reason = reason
         super().__init__(f"trial {trial} diverged at t = {t:.4f} s: {reason}")
 
+    def __reduce__(self):  # pickled whole, so a sweep job's divergence crosses process boundaries
+        return type(self), (self.trial, self.t, self.reason)
+
 
 class Interrupted(RuntimeError):
     """SIGINT or SIGTERM ended a run early; the finished trials were written (exit status 130)."""

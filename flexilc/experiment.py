@@ -110,14 +110,17 @@ class Experiment:
                      "raise sim.dt, shorten sim.T or lower trials")
         return analyze(self, trials=trials) if isinstance(self.learner, HigherOrderILC) else analyze_any(self, trials)
 
-    def save(self, history: History, out_dir: str | Path, rerun: bool = True, **info) -> list[str]:
-        """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet``, ``summary.parquet``,
-        ``run.rrd`` (if ``rerun``) and ``run.json`` (the run keys, status and ``info``); returns the file names."""
+    def save(self, history: History, out_dir: str | Path, rerun: bool = True, histories: str = "all", **info) -> list[str]:
+        """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet`` (the trials ``histories``
+        keeps: ``all``, ``last`` or ``summary`` for none), ``summary.parquet``, ``run.rrd`` (if ``rerun``) and
+        ``run.json`` (the run keys, status and ``info``); returns the file names."""
         outcome = RunStatus(trials_completed=history.n_trials, **{k: getattr(history, k) for k in RunStatus().fields()})
-        return self._write(out_dir, history.trials(), outcome, rerun, info, planned=max(self.trials, history.n_trials))
+        return self._write(out_dir, history.trials(), outcome, rerun, histories, info,
+                           planned=max(self.trials, history.n_trials))
 
-    def run_to(self, out_dir: str | Path, rerun: bool = True, on_trial: Callable[[int], None] | None = None,
-               should_stop: Callable[[], bool] | None = None, **info) -> RunStatus:
+    def run_to(self, out_dir: str | Path, rerun: bool = True, histories: str = "all",
+               on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
+               **info) -> RunStatus:
         """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
         grow with ``trials`` (the command line's path); returns how the run ended."""
         outcome = RunStatus()
@@ -128,10 +131,11 @@ class Experiment:
                 yield trial
                 if on_trial is not None:
                     on_trial(trial.first_trial)
-        self._write(out_dir, counted(), outcome, rerun, info, planned=self.trials)
+        self._write(out_dir, counted(), outcome, rerun, histories, info, planned=self.trials)
         return outcome
 
-    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, info: dict, planned: int) -> list[str]:
+    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, histories: str, info: dict,
+               planned: int) -> list[str]:
         """Feed ``trials`` (one-trial histories) to the Parquet and Rerun writers, then write run.json;
         ``planned`` is the number of trials the recording is laid out for."""
         from flexilc.io.parquet import ParquetWriter
@@ -142,7 +146,7 @@ class Experiment:
         out_dir.mkdir(parents=True, exist_ok=True)
         grid = self.loop.grid
         empty = History.empty(grid.t, np.stack(self.loop.reference.sample(grid.t)), self.keys)
-        writers = [ParquetWriter(out_dir, self.keys, empty)]
+        writers = [ParquetWriter(out_dir, self.keys, empty, histories)]
         if rerun:
             writers.append(RecordingWriter(out_dir, self.keys, empty.t, empty.reference, planned))
         last = None
@@ -161,7 +165,7 @@ class Experiment:
             info = {"rrd_footer": writers[1].footer, **info}
         record = dict(self.keys, **outcome.fields(), output_dir=str(out_dir), trials_requested=self.trials,
                       learner_order=self.learner.order, warnings=list(self.warnings),
-                      trials_completed=outcome.trials_completed, files=files)
+                      trials_completed=outcome.trials_completed, histories=histories, files=files)
         if last is not None:
             record["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()
         write_run_info(out_dir, {**record, **info})

@@ -72,15 +72,17 @@ class CosineReference:
 
     def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """q_d, dq_d, ddq_d at times ``t`` (s, shape (N,)); each of shape (N, n), rad, rad/s, rad/s²."""
-        t = np.asarray(t, dtype=float)
-        p = self.kernel_params()
-        n = self.n_joints
-        out = np.empty((3, len(t), n))
-        qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
-        for j, tj in enumerate(t):
-            evaluate(p, tj, qd, dqd, ddqd)
-            out[0, j], out[1, j], out[2, j] = qd, dqd, ddqd
+        t = np.ascontiguousarray(t, dtype=float)
+        out = np.empty((3, len(t), self.n_joints))
+        _sample(self.kernel_params(), t, out)
         return out[0], out[1], out[2]
+
+
+@njit(cache=True)
+def _sample(p, t, out):
+    """:func:`evaluate` at every time of ``t`` (shape (N,)) into ``out`` (shape (3, N, n))."""
+    for j in range(t.shape[0]):
+        evaluate(p, t[j], out[0, j], out[1, j], out[2, j])
 
 
 @njit(cache=True, inline="always", error_model="numpy")

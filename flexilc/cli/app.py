@@ -71,6 +71,50 @@ def figures_cmd(path: Path = typer.Argument(..., help="A run directory or a swee
     print(f"flexilc: {len(files)} figure files -> {out_dir}")
 
 
+@app.command("collect")
+def collect_cmd(sweep: Path = typer.Argument(..., help="A sweep directory (flexilc run -m)."),
+                histories: bool = typer.Option(False, "--histories", help="Also merge the jobs' errors.parquet."),
+                out: Path = typer.Option(None, help="Where to write (default: SWEEP/collected)."),
+                figures: bool = typer.Option(True, "--figures/--no-figures", help="Render the sweep figures.")) -> None:
+    """Merge every job of a sweep into one Parquet dataset (jobs, per-trial summaries, on request the
+    histories) with the swept overrides as columns, and render the sweep figures."""
+    from flexilc.sweep.collect import collect, incomplete_line, status_counts
+    result = collect(sweep, histories=histories, out_dir=out, figures=figures)
+    for job in result.jobs:
+        if job.status != "complete":
+            print(incomplete_line(job), file=sys.stderr)
+    rows = ", ".join(f"{name} ({n} rows)" for name, n in result.files.items())
+    swept = ", ".join(result.swept) or "none"
+    print(f"flexilc: {len(result.jobs)} jobs ({status_counts(result.jobs)}), swept: {swept} -> "
+          f"{result.out_dir}: {rows}, {len(result.figures)} figure files")
+
+
+@app.command("tune")
+def tune_cmd(study: str = typer.Argument(..., help="A study in conf/tune, e.g. pd_q_first_disturbance."),
+             budget: int = typer.Option(None, min=1, help="Runs in the study (default: the study's budget)."),
+             storage: str = typer.Option(None, help="Optuna storage URL (default: sqlite:///outputs/tune/STUDY.db)."),
+             out: Path = typer.Option(None, help="Where to write the preset (default: experiments/)."),
+             progress_mode: str = typer.Option("auto", "--progress", help="auto, always or never.")) -> None:
+    """Tune a learner's parameters on a scenario (Optuna; resumable) and write the best as a preset."""
+    from flexilc.cli.progress import progress
+    from flexilc.tune import load_spec, tune
+    spec = load_spec(study)
+    total = budget or spec.budget
+    with progress(total, study, progress_mode, unit="run") as bar:
+        def on_run(k, value, best):
+            bar.n = min(k, total)
+            bar.set_postfix_str(f"best {best:.4g} rad")
+        try:
+            result = tune(study, budget=budget, storage=storage, preset_dir=out, on_run=on_run)
+        except KeyboardInterrupt:
+            print(f"flexilc: interrupted: the finished runs are kept in the study; run `flexilc tune {study}` "
+                  "again to resume", file=sys.stderr)
+            raise SystemExit(130) from None
+    print(f"flexilc: {study}: {result.runs} runs ({result.new_runs} now, {result.diverged} diverged); best "
+          f"{result.best_value:.4g} rad against {result.baseline:.4g} rad shipped, with {' '.join(result.best_overrides)}"
+          f" -> {result.preset}")
+
+
 @app.command("reproduce")
 def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outputs/reproduce/<date_time>)."),
                   overrides: list[str] = typer.Argument(

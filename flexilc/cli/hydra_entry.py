@@ -61,7 +61,7 @@ def known_keys() -> list[str]:
 
 class _DropLine:
     """A stderr wrapper that drops lines starting with ``prefix`` (Hydra's per-job failure
-    banner, which repeats what our one-line error says in a single run)."""
+    banner, which repeats what our one-line error, or the sweeper's line per job, says)."""
 
     def __init__(self, stream, prefix: str):
         self._stream, self._prefix = stream, prefix
@@ -77,12 +77,15 @@ def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name
               prog: str = "flexilc") -> None:
     """Call ``task`` through ``@hydra.main`` with ``args`` as Hydra's command line and
     ``config_name`` (a file in conf/) as the primary config."""
+    modes = [a for a in args if a in ("-m", "--multirun", "-c", "--cfg", "-i", "--info", "-r", "--run")]
+    if len(modes) > 1:
+        raise ConfigError(f"{' and '.join(modes)} do not go together: Hydra takes one of --run, --multirun, --cfg, --info "
+                          "(`--cfg job` shows a single run's config)")
     register()
     main = hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=config_name)(task)
     argv, stderr, full_error = sys.argv, sys.stderr, os.environ.get("HYDRA_FULL_ERROR")
     sys.argv = [prog, *args]
-    if not {"-m", "--multirun"} & set(args):
-        sys.stderr = _DropLine(stderr, "Error executing job with overrides")
+    sys.stderr = _DropLine(stderr, "Error executing job with overrides")  # our line (or the sweep's) says it
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let exceptions reach us instead of Hydra's printer
     try:
         main()

@@ -65,6 +65,8 @@ def check_reproduce_overrides(extra: list[str], spec: ReproduceConfig) -> None:
         if key.split(".")[0].split("@")[0] in COMPARED_KEYS:
             raise ConfigError(f"reproduce compares every learner of conf/reproduce.yaml on every scenario; "
                               f"{arg!r} would change that (use `flexilc run -m` for a sweep of your own)")
+        if key == "output.histories" and value != "all":
+            raise ConfigError(f"reproduce's report reads every trial's history; {arg!r} would drop them")
         if key == "trials":
             try:
                 trials = int(value)

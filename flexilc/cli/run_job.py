@@ -6,6 +6,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
@@ -13,27 +14,32 @@ from omegaconf import DictConfig
 
 from flexilc.cli.progress import progress
 from flexilc.cli.signals import StopRequest
-from flexilc.driver import RunStatus
 from flexilc.errors import ConfigError, DivergenceError, Interrupted
-from flexilc.experiment import Experiment
 from flexilc.io.runinfo import RUN_FILE, read_run_info, write_run_info
 
+if TYPE_CHECKING:
+    from flexilc.driver import RunStatus
 
-def execute(cfg: DictConfig, out_dir: Path) -> tuple[RunStatus, dict]:
+
+def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[RunStatus, dict]:
     """Run the experiment of ``cfg``, streaming its outputs into ``out_dir``.
 
-    Returns how it ended and the run.json content. Raises ConfigError for bad values;
-    run.json is written in every case.
+    ``job`` (Hydra's job number and overrides) is kept in run.json. Returns how it ended and the
+    run.json content. Raises ConfigError for bad values; run.json is written in every case.
     """
+    from flexilc.config.build import run_keys  # the numeric core, imported where a job runs
+    from flexilc.experiment import Experiment
+
     out_dir.mkdir(parents=True, exist_ok=True)
     if (out_dir / RUN_FILE).exists():
         raise ConfigError(f"{out_dir} holds another run's results ({RUN_FILE}); choose another hydra.run.dir")
     started = time.perf_counter()
-    write_run_info(out_dir, {"status": "running", "output_dir": str(out_dir), "pid": os.getpid()})
+    where = {**run_keys(cfg), "output_dir": str(out_dir), "job": job}
+    write_run_info(out_dir, {"status": "running", **where, "pid": os.getpid()})
     try:
         exp = Experiment.from_config(cfg)
     except ConfigError as exc:
-        write_run_info(out_dir, {"status": "failed", "output_dir": str(out_dir), "error": str(exc),
+        write_run_info(out_dir, {"status": "failed", **where, "error": str(exc),
                                  "wall_time_s": round(time.perf_counter() - started, 3)})
         raise
     for message in exp.warnings:
@@ -41,9 +47,10 @@ def execute(cfg: DictConfig, out_dir: Path) -> tuple[RunStatus, dict]:
     with StopRequest() as stop:  # a signal ends the run after the current trial; the writes complete
         try:
             with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
-                outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, on_trial=lambda k: bar.update(), should_stop=stop)
+                outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, histories=cfg.output.histories,
+                                     on_trial=lambda k: bar.update(), should_stop=stop, job=job)
         except Exception as exc:  # the outputs were dropped; say so instead of leaving `running`
-            write_run_info(out_dir, {**exp.keys, "status": "failed", "output_dir": str(out_dir),
+            write_run_info(out_dir, {"status": "failed", **where,
                                      "error": f"{type(exc).__name__}: {exc}",
                                      "wall_time_s": round(time.perf_counter() - started, 3)})
             raise
@@ -68,8 +75,9 @@ def refuse_used_run_dir(args: list[str]) -> None:
 
 def run_task(cfg: DictConfig) -> dict:
     """Hydra task function of ``flexilc run``."""
-    out_dir = Path(HydraConfig.get().runtime.output_dir)
-    outcome, info = execute(cfg, out_dir)
+    hydra = HydraConfig.get()
+    out_dir = Path(hydra.runtime.output_dir)
+    outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)})
     if outcome.status == "diverged":
         raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,
                               f"{outcome.diverged_reason}; {outcome.trials_completed} finished trials kept in {out_dir}")

@@ -7,6 +7,7 @@ bad key and value; the command line prints it as one line and exits with status 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 import inspect
 import types
@@ -157,11 +158,16 @@ def _is_number_list(hint) -> bool:
     return any(typing.get_origin(a) is list and typing.get_args(a) == (float,) for a in args)
 
 
+@functools.cache
+def _fields(schema) -> tuple[dict, frozenset]:
+    """The type hints and field names of a schema dataclass (read once per class)."""
+    return typing.get_type_hints(schema), frozenset(f.name for f in dataclasses.fields(schema))
+
+
 def check_keys(cfg, schema=Config, prefix: str = "") -> None:
     """Reject keys that the schema does not know (Hydra lets ``+key=value`` add any key), and nested
     lists where the schema wants a flat list of numbers (OmegaConf lets ``key=[[1,2]]`` through)."""
-    hints = typing.get_type_hints(schema)
-    known = {f.name for f in dataclasses.fields(schema)}
+    hints, known = _fields(schema)
     for key in cfg.keys():
         if key not in known:
             raise ConfigError(f"unknown config key {prefix}{key} (known in {prefix.rstrip('.') or 'the run config'}: "
@@ -172,6 +178,11 @@ def check_keys(cfg, schema=Config, prefix: str = "") -> None:
             values = list(cfg[key])
             if any(not isinstance(v, (int, float)) or isinstance(v, bool) for v in values):
                 raise ConfigError(f"{prefix}{key} must be a flat list of numbers, got {_plain(cfg[key])}")
+
+
+def run_keys(cfg) -> dict:
+    """The keys stored with every result of a run: ``learner`` and ``scenario`` (their names) and ``seed``."""
+    return {"learner": str(cfg.learner.name), "scenario": str(cfg.scenario.name), "seed": int(cfg.seed)}
 
 
 def build_run(cfg) -> Experiment:
@@ -211,7 +222,6 @@ def build_run(cfg) -> Experiment:
     if np.any(np.abs(residual) > 1e-9):
         notes.append(f"learner {cfg.learner.name!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
                      "(the law then has no integral action on the input)")
-    keys = {"learner": str(cfg.learner.name), "scenario": scenario.name, "seed": int(cfg.seed)}
     return Experiment(nominal=nominal, loop=loop, learner=learner, scenario=scenario, trials=int(cfg.trials),
-                      seed=int(cfg.seed), keys=keys, warnings=tuple(notes), config=cfg,
+                      seed=int(cfg.seed), keys=run_keys(cfg), warnings=tuple(notes), config=cfg,
                       memory_budget_gb=cfg.sim.memory_budget_gb)

@@ -147,6 +147,7 @@ class SimConfig:
 @dataclass
 class OutputConfig:
     rerun: bool = True
+    histories: str = "all"
     progress: str = "auto"
 
 
@@ -176,6 +177,37 @@ class Config:
     measured: MeasuredConfig = field(default_factory=MeasuredConfig)
     trials: int = 30
     seed: int = 0
+
+
+@dataclass
+class ParamRange:
+    """One tuned parameter: values from ``low`` to ``high``, on a log scale if ``log``; an integer
+    parameter (``integer: true``) steps by ``step``."""
+    low: float = 0.0
+    high: float = 1.0
+    log: bool = False
+    integer: bool = False
+    step: int = 1
+
+
+@dataclass
+class TuneConfig:
+    """A tuning study of ``flexilc tune`` (conf/tune/<name>.yaml, see :mod:`flexilc.tune`).
+
+    ``run``: the overrides of every run (learner, scenario, …). ``params``: override key -> range
+    (``learner.B.0`` is the first entry of learner.B). Objective: the worst joint's max|e_q| at trial
+    ``trial`` (rad), the largest over ``seeds``; a run that diverges scores ``diverged`` (rad).
+    ``budget``: runs in the study (a resumed study runs what is left). ``preset``: the name of the
+    experiment preset written with the best parameters.
+    """
+    run: list[str] = field(default_factory=list)
+    params: dict[str, ParamRange] = field(default_factory=dict)
+    trial: int = 10
+    seeds: list[int] = field(default_factory=lambda: [0])
+    diverged: float = 10.0
+    budget: int = 100
+    sampler_seed: int = 0
+    preset: str = "tuned"
 
 
 def register() -> None:

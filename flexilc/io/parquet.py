@@ -7,6 +7,10 @@
 
 ``summary.parquet``: one row per (trial, joint) with ``max_abs_*`` and ``rms_*`` of each
 error signal and the run keys.
+
+How much of the histories a run keeps is its output level (``output.histories``, :data:`HISTORIES`):
+``all`` writes every trial to errors.parquet, ``last`` only the last trial, ``summary`` no
+errors.parquet at all (summary.parquet is always written).
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
 from flexilc.io.atomic import AtomicFile, atomic_path
 
@@ -25,6 +30,15 @@ ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
 ROW_GROUP_TRIALS = 16
 SUMMARY_FILE = "summary.parquet"
+#: Output levels of ``output.histories``: which trials errors.parquet keeps.
+HISTORIES = ("all", "last", "summary")
+
+
+def check_histories(level: str) -> str:
+    """``level`` if it is one of :data:`HISTORIES`, else a ConfigError naming it."""
+    if level not in HISTORIES:
+        raise ConfigError(f"output.histories must be one of {', '.join(HISTORIES)}, got {level!r}")
+    return level
 
 
 def _with_keys(columns: dict, n_rows: int, keys: dict) -> pa.Table:
@@ -71,51 +85,62 @@ class ParquetWriter:
     ``add`` appends a trial's rows to errors.parquet, in row groups of :data:`ROW_GROUP_TRIALS`
     trials (so memory does not grow with the trials: the file's footer keeps about 1 KB of
     metadata per row group), and keeps its summary rows; ``close`` writes summary.parquet and
-    renames both files into place (until then they are ``.<name>.partial``).
+    renames both files into place (until then they are ``.<name>.partial``). ``histories``
+    (:data:`HISTORIES`) says which trials errors.parquet keeps: ``last`` holds back one trial
+    until ``close``, ``summary`` writes no errors.parquet.
     """
 
-    def __init__(self, out_dir: Path, keys: dict, empty: History):
+    def __init__(self, out_dir: Path, keys: dict, empty: History, histories: str = "all"):
         self.out_dir, self.keys, self.empty = Path(out_dir), keys, empty
-        self._errors = AtomicFile(self.out_dir / ERRORS_FILE)
+        self.histories = check_histories(histories)
+        self._errors = AtomicFile(self.out_dir / ERRORS_FILE) if histories != "summary" else None
         self._writer = None
-        self._pending: list[pa.Table] = []
+        self._pending: list[History] = []
         self._summaries: list[dict] = []  # numeric columns only: small, whatever the number of trials
 
     def add(self, trial: History) -> None:
-        self._pending.append(errors_table(trial, self.keys))
         self._summaries.append(summary_columns(trial))
-        if len(self._pending) >= ROW_GROUP_TRIALS:
-            self._flush()
+        if self.histories == "last":
+            self._pending = [trial]
+        elif self.histories == "all":
+            self._pending.append(trial)
+            if len(self._pending) >= ROW_GROUP_TRIALS:
+                self._flush()
 
     def _flush(self) -> None:
-        table = pa.concat_tables(self._pending)
+        table = pa.concat_tables([errors_table(trial, self.keys) for trial in self._pending])
         if self._writer is None:
             self._writer = pq.ParquetWriter(self._errors.tmp, table.schema, compression="zstd")
         self._writer.write_table(table)
         self._pending.clear()
 
     def close(self) -> list[str]:
+        """Write what is held back and summary.parquet, rename the files into place; returns their names."""
         if not self._summaries:  # no finished trial: empty tables with the full schema
             self.add(self.empty)
-        if self._pending:
-            self._flush()
-        self._writer.close()
-        self._errors.commit()
+        files = [SUMMARY_FILE]
+        if self._errors is not None:
+            if self._pending:
+                self._flush()
+            self._writer.close()
+            self._errors.commit()
+            files.insert(0, ERRORS_FILE)
         columns = {c: np.concatenate([rows[c] for rows in self._summaries]) for c in self._summaries[0]}
         with atomic_path(self.out_dir / SUMMARY_FILE) as tmp:
             pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys), tmp, compression="zstd")
-        return [ERRORS_FILE, SUMMARY_FILE]
+        return files
 
     def abort(self) -> None:
         """Drop what was written (an error mid-run)."""
         if self._writer is not None:
             self._writer.close()
-        self._errors.discard()
+        if self._errors is not None:
+            self._errors.discard()
 
 
-def write_history(out_dir: Path, history: History, keys: dict) -> list[str]:
+def write_history(out_dir: Path, history: History, keys: dict, histories: str = "all") -> list[str]:
     """Write errors.parquet and summary.parquet of a whole history into ``out_dir``; return the file names."""
-    writer = ParquetWriter(out_dir, keys, empty=history)
+    writer = ParquetWriter(out_dir, keys, empty=history, histories=histories)
     for trial in history.trials():
         writer.add(trial)
     return writer.close()

@@ -35,8 +35,15 @@ class SavedRun:
     def summary(self) -> pd.DataFrame:
         return read_summary(self.path)
 
+    @property
+    def histories(self) -> str:
+        """Which trials errors.parquet holds: ``all``, ``last`` or ``summary`` (no errors.parquet)."""
+        return self.info.get("histories", "all")
+
     @cached_property
     def errors(self) -> pd.DataFrame:
+        if self.histories == "summary":
+            raise ConfigError(f"{self.path} was run with output.histories=summary: it has no errors.parquet")
         return read_errors(self.path)
 
     def config(self):
@@ -67,7 +74,7 @@ def check_run(path: Path) -> tuple[SavedRun | None, str]:
         return None, why.get(status, f"status {status!r}")
     if not info.get("trials_completed"):
         return None, f"status {status} with no finished trial ({info.get('diverged_reason') or 'nothing to show'})"
-    for name in (SUMMARY_FILE, ERRORS_FILE):
+    for name in (SUMMARY_FILE, ERRORS_FILE) if info.get("histories", "all") != "summary" else (SUMMARY_FILE,):
         try:
             schema = pq.read_schema(path / name)
         except FileNotFoundError:

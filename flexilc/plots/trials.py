@@ -20,7 +20,8 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
         cmap = plt.get_cmap("viridis")
         for c, run in enumerate(runs):
             df = run.errors
-            shown = [k for k in trials if k <= df.trial.max()]
+            present = set(df.trial.unique())  # output.histories=last keeps the last trial only
+            shown = [k for k in trials if k in present] or [int(df.trial.max())]
             for r in range(n_joints):
                 ax = axes[r, c]
                 for idx, k in enumerate(shown):
@@ -73,7 +74,9 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
         for name, group in groups.items():
             if not group:
                 continue
-            files += error_time_figure(group, trials, out_dir, f"errors_{scenario}_{name}")
+            with_errors = [run for run in group if run.histories != "summary"]
+            if with_errors:
+                files += error_time_figure(with_errors, trials, out_dir, f"errors_{scenario}_{name}")
             files += convergence_figure(group, out_dir, f"convergence_{scenario}_{name}")
         shown = [group for group in groups.values() if group]
         if len(shown) > 1:  # every learner of the scenario on one log axis

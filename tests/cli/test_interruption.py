@@ -81,7 +81,7 @@ def test_a_killed_multirun_job_is_named_and_the_finished_ones_render(tmp_path):
     sweep = tmp_path / "sweep"
     proc = start("-m", "learner=pd_q_first", "trials=3,2000,3", "output.rerun=false", "output.progress=never",
                  f"hydra.sweep.dir={sweep}")
-    job = "1_learner=pd_q_first,output.progress=never,output.rerun=False,trials=2000"  # the overrides name the folder
+    job = "1_learner=pd_q_first,trials=2000"  # the overrides name the folder (output.* keys left out)
     wait_for(lambda: status(sweep / job) == "running")
     time.sleep(0.5)
     proc.kill()

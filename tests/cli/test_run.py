@@ -86,7 +86,6 @@ def test_two_runs_started_together_get_their_own_folders(tmp_path):
     assert sorted(len(pd.read_parquet(r / "summary.parquet")) for r in runs) == [2, 4]  # 1 and 2 trials x 2 joints
 
 
-@pytest.mark.slow
 def test_multirun_writes_six_result_sets(tmp_path):
     sweep = tmp_path / "sweep"
     res = flexilc("run", "-m", "learner=first_order,third_order", "scenario=nominal,initial_error,disturbance",

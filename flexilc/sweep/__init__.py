@@ -1,0 +1,1 @@
+"""Sweeps: the Hydra sweeper flexilc runs multiruns with, and ``flexilc collect``."""

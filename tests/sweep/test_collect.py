@@ -1,0 +1,55 @@
+"""`flexilc collect` on sweeps that were killed, and with the histories merged."""
+
+import subprocess
+
+import pandas as pd
+
+from tests.cli.test_interruption import start, status, wait_for
+
+
+def collect(*args):
+    return subprocess.run(["flexilc", "collect", *map(str, args)], capture_output=True, text=True, timeout=300)
+
+
+def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = start("-m", "learner=pd_q_first", "trials=3,2000,3", "output.rerun=false", "output.progress=never",
+                 f"hydra.sweep.dir={sweep}")
+    wait_for(lambda: status(sweep / "1_learner=pd_q_first,trials=2000") == "running")
+    proc.kill()
+    proc.wait()
+    res = collect(sweep)
+    assert res.returncode == 0, res.stderr
+    assert "3 jobs (1 complete, 1 not started, 1 running)" in res.stdout
+    lines = res.stderr.splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("flexilc: job 1 running: run.json says running: still running, or killed")
+    assert lines[1].startswith("flexilc: job 2 not started: the sweep ended before this job started (learner=pd_q_first trials=3")
+    jobs = pd.read_parquet(sweep / "collected" / "jobs.parquet")
+    assert list(jobs.status) == ["complete", "running", "not started"] and list(jobs.trials) == [3, 2000, 3]
+    summary = pd.read_parquet(sweep / "collected" / "summary.parquet")
+    assert set(summary.job) == {0} and len(summary) == 3 * 2
+
+
+def test_histories_are_merged_on_request_with_the_swept_columns(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = subprocess.run(["flexilc", "run", "-m", "learner=pd_q_first", "sim.dt=0.002,0.001", "trials=2",
+                          "output.histories=last", "output.rerun=false", f"hydra.sweep.dir={sweep}"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    res = collect(sweep, "--histories", "--no-figures")
+    assert res.returncode == 0, res.stderr
+    errors = pd.read_parquet(sweep / "collected" / "errors.parquet")
+    assert errors["sim.dt"].dtype == float and set(errors.trial) == {2}  # `last` keeps the last trial
+    for dt, job in errors.groupby("sim.dt"):
+        run = next(p for p in sweep.iterdir() if p.name.endswith(f"sim.dt={dt},trials=2"))
+        own = pd.read_parquet(run / "errors.parquet")
+        assert len(job) == len(own) == round(3.0 / dt + 1) * 2
+        assert (job.e_q.to_numpy() == own.e_q.to_numpy()).all()
+    assert not (sweep / "collected" / "figures").exists()
+
+
+def test_not_a_sweep_is_one_line(tmp_path):
+    res = collect(tmp_path)
+    assert res.returncode == 2 and res.stderr.strip().count("\n") == 0
+    assert "not a sweep directory" in res.stderr

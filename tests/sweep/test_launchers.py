@@ -1,0 +1,79 @@
+"""Real 4-job sweeps through Hydra's launchers, merged by `flexilc collect`: one job diverges, the
+others complete, and every launcher gives the same numbers (jobs do not depend on process state)."""
+
+import subprocess
+
+import pandas as pd
+import pytest
+
+# Four first-order jobs; B = 100 makes the third diverge within a few trials.
+SWEEP = ["learner=first_order", "learner.B=[0.4],[0.5],[100],[0.6]", "trials=5", "output.rerun=false",
+         "output.histories=summary", "output.progress=never"]
+
+
+def sweep(tmp_path, *launcher):
+    out = tmp_path / "sweep"
+    res = subprocess.run(["flexilc", "run", "-m", *SWEEP, *launcher, f"hydra.sweep.dir={out}"], capture_output=True,
+                         text=True, timeout=600)
+    return out, res
+
+
+def collect(out):
+    res = subprocess.run(["flexilc", "collect", str(out)], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    return res, pd.read_parquet(out / "collected" / "jobs.parquet"), pd.read_parquet(out / "collected" / "summary.parquet")
+
+
+def check(out, res):
+    """The sweep exits 3 (a job diverged) after running all four; collect reports it per job."""
+    assert res.returncode == 3, res.stderr
+    assert "4 jobs: 3 complete, 1 diverged" in res.stderr
+    coll, jobs, summary = collect(out)
+    assert "4 jobs (3 complete, 1 diverged), swept: learner.B" in coll.stdout
+    assert list(jobs.job) == [0, 1, 2, 3]
+    assert list(jobs.status) == ["complete", "complete", "diverged", "complete"]
+    assert list(jobs["learner.B"]) == ["[0.4]", "[0.5]", "[100]", "[0.6]"]
+    assert "diverged at t =" in jobs.reason[2] and (jobs.reason[jobs.status == "complete"] == "").all()
+    assert (jobs.trials_completed[jobs.status == "complete"] == 5).all() and jobs.trials_completed[2] < 5
+    # the summary holds every finished trial of every job, two joints each, with its job's columns
+    assert len(summary) == 2 * int(jobs.trials_completed.sum())
+    assert set(summary[summary.job == 2].status) == {"diverged"}
+    assert (summary.groupby("job")["learner.B"].nunique() == 1).all()
+    figures = {p.name for p in (out / "collected" / "figures").iterdir()}
+    assert {"final_error_vs_learner.B.png", "convergence_by_learner.png"} <= figures
+    return jobs.set_index("job").final_max_abs_e_q
+
+
+def test_basic_launcher(tmp_path):
+    out, res = sweep(tmp_path)
+    check(out, res)
+    assert (out / "multirun.yaml").exists() and (out / "0_learner.B=-0.4-,learner=first_order,trials=5" / ".hydra").is_dir()
+
+
+@pytest.fixture(scope="module")
+def basic_result(tmp_path_factory):
+    out, res = sweep(tmp_path_factory.mktemp("basic"))
+    return check(out, res)
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+def test_parallel_launchers_give_the_basic_launchers_numbers(tmp_path, launcher, basic_result):
+    out, res = sweep(tmp_path, f"hydra/launcher={launcher}")
+    final = check(out, res)
+    pd.testing.assert_series_equal(final, basic_result, check_exact=True)
+
+
+def test_submitit_slurm_composes_its_job_settings(tmp_path):
+    res = subprocess.run(["flexilc", "run", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu",
+                          "hydra.launcher.timeout_min=30", "--cfg", "hydra", "--package", "hydra.launcher"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert "_target_: hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher" in res.stdout
+    assert "partition: cpu" in res.stdout and "timeout_min: 30" in res.stdout
+
+
+@pytest.mark.slow
+def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path):
+    import hydra_plugins.hydra_ray_launcher  # noqa: F401  (the ray extra: pip install -e ".[ray]")
+    out, res = sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2")
+    check(out, res)
