@@ -44,9 +44,16 @@ def analyze(ctx: typer.Context) -> None:
 
 @app.command()
 def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."),
+          sweep: bool = typer.Option(False, "--sweep", help="Time a 4 x SEEDS-job sweep instead (basic, then joblib)."),
+          seeds: int = typer.Option(32, min=1, help="Seeds per learner of --sweep (128 jobs by default)."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
     """Print one JSON object: median ms per default trial (`trial_ms`), next to a C twin, and the
-    trial time of the n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`)."""
+    trial time of the n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`). With --sweep:
+    a sweep's wall time with the basic and the joblib launcher, per job, and the kernel compile cost."""
+    if sweep:
+        from flexilc.bench_sweep import sweep_bench
+        print(json.dumps(sweep_bench(seeds)))
+        return
     from flexilc.bench import bench as run_bench
     from flexilc.bench import trial_ms
     from flexilc.experiment import Experiment

@@ -68,9 +68,11 @@ def summary_columns(history: History) -> dict[str, np.ndarray]:
     n = history.n_joints
     trial, joint = np.meshgrid(history.trial_numbers, np.arange(1, n + 1), indexing="ij")
     columns = {"trial": trial.ravel().astype(np.int32), "joint": joint.ravel().astype(np.int8)}
-    for name in SIGNALS:
-        columns[f"max_abs_{name}"] = history.max_abs(name).ravel()
-        columns[f"rms_{name}"] = history.rms(name).ravel()
+    max_abs = np.abs(history.errors).max(axis=2)  # (K, signal, n): History.max_abs and .rms for every signal at once
+    rms = np.sqrt(np.mean(history.errors ** 2, axis=2))
+    for i, name in enumerate(SIGNALS):
+        columns[f"max_abs_{name}"] = max_abs[:, i].ravel()
+        columns[f"rms_{name}"] = rms[:, i].ravel()
     return columns
 
 

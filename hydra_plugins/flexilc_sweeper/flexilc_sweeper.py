@@ -10,34 +10,22 @@ against the schema as composition does. A sweep with a bad key, group option or 
 fails before any job runs, with Hydra's message. Launching is Hydra's launcher's, unchanged.
 
 At the end it prints one line on how the jobs ended (``flexilc collect`` gives the detail).
+Its config node is conf/hydra/sweeper/flexilc.yaml.
 """
 
-# No `from __future__ import annotations`: Hydra's plugin scan runs this module before it is in
-# sys.modules, where a dataclass with string annotations cannot be built.
+from __future__ import annotations
+
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-from hydra.core.config_store import ConfigStore
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override, OverrideType
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
-
-
-@dataclass
-class FlexilcSweeperConf:
-    """Config node of ``hydra/sweeper=flexilc`` (the keys of Hydra's basic sweeper)."""
-    _target_: str = "hydra_plugins.flexilc_sweeper.flexilc_sweeper.FlexilcSweeper"
-    max_batch_size: int | None = None
-    params: dict[str, str] | None = None
-
-
-ConfigStore.instance().store(group="hydra/sweeper", name="flexilc", node=FlexilcSweeperConf, provider="flexilc")
 
 
 class FlexilcSweeper(BasicSweeper):

@@ -1,8 +1,15 @@
 """`hydra/sweeper=flexilc`: checks every job's overrides before any job runs, composing only one job
 per distinct set of config-group choices."""
 
-from hydra._internal.config_loader_impl import ConfigLoaderImpl
+import dataclasses
+from pathlib import Path
 
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeperConf
+from omegaconf import OmegaConf
+
+from flexilc.config.compose import CONFIG_DIR
+from hydra_plugins.flexilc_sweeper.flexilc_sweeper import FlexilcSweeper
 from tests.conftest import cli
 
 QUIET = ["trials=1", "output.rerun=false", "output.histories=summary", "output.progress=never"]
@@ -34,3 +41,9 @@ def test_a_misspelt_key_or_option_stops_the_sweep(tmp_path, capsys):
     code, err = cli(capsys, "run", "-m", "learner=first_order", "learner.ordr=1,2", *QUIET, f"hydra.sweep.dir={tmp_path}")
     assert code == 2 and "learner.ordr" in err and "did you mean `learner.order`?" in err
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
+
+
+def test_the_sweeper_node_has_the_basic_sweepers_keys():
+    node = OmegaConf.load(Path(CONFIG_DIR) / "hydra" / "sweeper" / "flexilc.yaml")
+    assert set(node) == {f.name for f in dataclasses.fields(BasicSweeperConf)}
+    assert node._target_ == f"{FlexilcSweeper.__module__}.{FlexilcSweeper.__name__}"
