@@ -1,7 +1,5 @@
 # hydra/sweeper=flexilc (the default of `flexilc run -m`): Hydra's basic sweeper and its keys, with a
-# check of the jobs sized for big sweeps (hydra_plugins/flexilc_sweeper). Plain YAML, not a dataclass
-# node: a job's result carries this node back from its worker, and a dataclass-typed node would be
-# pickled with its class by value (about 0.1 s a job).
+# check of the jobs sized for big sweeps (hydra_plugins/flexilc_sweeper/flexilc_sweeper.py).
 _target_: hydra_plugins.flexilc_sweeper.flexilc_sweeper.FlexilcSweeper
 max_batch_size: null   # jobs per batch handed to the launcher; null: all at once
 params: null
