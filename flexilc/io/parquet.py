@@ -30,6 +30,8 @@ ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
 ROW_GROUP_TRIALS = 16
 SUMMARY_FILE = "summary.parquet"
+#: The jobs table of a collected sweep (flexilc.sweep.collect); its folder is not a run.
+JOBS_FILE = "jobs.parquet"
 #: Output levels of ``output.histories``: which trials errors.parquet keeps.
 HISTORIES = ("all", "last", "summary")
 

@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError, DivergenceError
-from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE, read_errors, read_summary
+from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE, read_errors, read_summary
 from flexilc.io.runinfo import RUN_FILE, read_run_info
 
 
@@ -96,7 +96,7 @@ def scan_runs(root: Path) -> tuple[list[SavedRun], list[tuple[Path, str]]]:
     if any((root / m).exists() for m in markers):
         dirs = [root]
     else:
-        dirs = sorted({p.parent for m in markers for p in root.rglob(m)})
+        dirs = sorted({p.parent for m in markers for p in root.rglob(m)} - {p.parent for p in root.rglob(JOBS_FILE)})
     runs, skipped = [], []
     for d in dirs:
         run, why = check_run(d)

@@ -30,12 +30,11 @@ from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError
 from flexilc.io.atomic import atomic_path
-from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE
+from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
 from flexilc.io.runinfo import RUN_FILE
 from flexilc.io.runs import check_run
 
 OUT_DIR = "collected"
-JOBS_FILE = "jobs.parquet"
 RUN_KEYS = ("learner", "scenario", "seed")
 NOT_STARTED = "not started"
 
