@@ -8,6 +8,8 @@ spends in flexilc (``wall_time_s`` of its run.json: build, trials, writes) and s
 Hydra (composing the job's config, writing ``.hydra/``, the launcher). Then the numba kernels:
 a fresh process's first trial with an empty kernel cache (compilation) and with a warm one (load).
 Then a smaller sweep with full outputs (``output.histories=all``, Rerun on): time and bytes per job.
+Last, Hydra's own floor: a Hydra app whose task returns at once, swept over as many jobs with both
+launchers (Hydra's basic sweeper, which composes every job before the first starts).
 """
 
 from __future__ import annotations
@@ -25,6 +27,15 @@ import numpy as np
 LEARNERS = "learner=first_order,third_order,pd_q_first,pd_q_third"
 SUMMARY_ONLY = ["output.rerun=false", "output.histories=summary", "output.progress=never"]
 
+_NOOP_APP = '''import hydra
+
+@hydra.main(version_base="1.3", config_path=".", config_name="config")
+def main(cfg):
+    return 0
+
+main()
+'''
+
 _FIRST_TRIAL = ("import time; t = time.perf_counter(); from flexilc.experiment import Experiment; "
                 "e = Experiment.from_overrides('learner=first_order', 'trials=1'); e.run(); "
                 "print(time.perf_counter() - t)")
@@ -40,6 +51,18 @@ def _sweep(out: Path, seeds: int, *extra: str) -> tuple[float, list[dict]]:
         raise RuntimeError(f"the benchmark sweep failed ({' '.join(args)}): {res.stderr.strip()[-300:]}")
     infos = [json.loads(p.read_text()) for p in out.glob("*/run.json")]
     return wall, infos
+
+
+def _noop_sweep_s(tmp: Path, jobs: int, *launcher: str) -> float:
+    """Wall time of a sweep of ``jobs`` jobs of a Hydra app that does nothing."""
+    app = tmp / "noop"
+    app.mkdir(exist_ok=True)
+    (app / "app.py").write_text(_NOOP_APP)
+    (app / "config.yaml").write_text("a: 0\n")
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, str(app / "app.py"), "-m", f"a=range({jobs})", *launcher,
+                    f"hydra.sweep.dir={app / ('sweep_' + str(len(launcher)))}"], capture_output=True, check=True)
+    return time.perf_counter() - t0
 
 
 def _first_trial_s(cache_dir: Path) -> float:
@@ -77,9 +100,12 @@ def sweep_bench(seeds: int = 32, full_seeds: int = 4) -> dict:
         _first_trial_s(warm)  # fills the warm cache
         out.update(first_trial_compiling_s=round(_first_trial_s(cold), 3),
                    first_trial_cache_hit_s=round(_first_trial_s(warm), 3))
+        full_seeds = min(full_seeds, seeds)
         full, full_jobs = _sweep(tmp / "full", full_seeds, "output.progress=never")
         n_full = 4 * full_seeds
         out.update(full_jobs=n_full, full_per_job_s=round(full / n_full, 4),
                    full_job_in_flexilc_median_s=round(float(np.median([j["wall_time_s"] for j in full_jobs])), 4),
                    full_bytes_per_job=round(_bytes(tmp / "full") / n_full))
+        out.update(hydra_noop_basic_s=round(_noop_sweep_s(tmp, jobs), 2),
+                   hydra_noop_joblib_s=round(_noop_sweep_s(tmp, jobs, "hydra/launcher=joblib"), 2))
     return out
