@@ -106,7 +106,10 @@ class TuneResult:
 def tune(name: str, budget: int | None = None, storage: str | None = None, preset_dir: Path | None = None,
          on_run: Callable[[int, float, float], None] | None = None) -> TuneResult:
     """Run (or resume) the study ``conf/tune/<name>.yaml`` up to its budget; write the best preset."""
-    import optuna
+    try:
+        import optuna
+    except ImportError:
+        raise ConfigError('flexilc tune needs Optuna, the tune extra: pip install -e ".[tune]"') from None
 
     spec = load_spec(name)
     budget = spec.budget if budget is None else budget

@@ -97,6 +97,7 @@ class ParquetWriter:
     def __init__(self, out_dir: Path, keys: dict, empty: History, histories: str = "all"):
         self.out_dir, self.keys, self.empty = Path(out_dir), keys, empty
         self.histories = check_histories(histories)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
         self._errors = AtomicFile(self.out_dir / ERRORS_FILE) if histories != "summary" else None
         self._writer = None
         self._pending: list[History] = []

@@ -146,3 +146,18 @@ def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(tmp_pat
         a, b = pd.read_parquet(tmp_path / "a" / table), pd.read_parquet(tmp_path / "b" / table)
         pd.testing.assert_frame_equal(a, b, check_exact=True)
     assert pd.read_parquet(tmp_path / "a" / "errors.parquet").trial.nunique() == 20
+
+
+@pytest.mark.parametrize("level,errors_figure", [("summary", False), ("last", True)])
+def test_figures_follow_the_output_level(tmp_path, level, errors_figure):
+    run = tmp_path / "run"
+    res = flexilc("run", "learner=first_order", "trials=3", f"output.histories={level}", "output.rerun=false",
+                  f"hydra.run.dir={run}")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((run / "run.json").read_text())["histories"] == level
+    assert (run / "errors.parquet").exists() == errors_figure
+    res = flexilc("figures", str(run), "--out", str(tmp_path / "fig"))
+    assert res.returncode == 0, res.stderr
+    names = {p.name for p in (tmp_path / "fig").iterdir()}
+    assert "convergence_nominal_paper.png" in names  # first_order is in the `paper` family of conf/reproduce.yaml
+    assert ("errors_nominal_paper.png" in names) == errors_figure

@@ -1,8 +1,10 @@
 import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
+import pytest
 
 from flexilc.driver import run_trials
+from flexilc.errors import ConfigError
 from flexilc.io.parquet import read_errors, read_summary, write_history
 from tests.conftest import setup_for
 
@@ -33,3 +35,20 @@ def test_pandas_filters_read_one_trial(tmp_path):
     write_history(tmp_path, h, s.keys)
     one = pd.read_parquet(tmp_path / "errors.parquet", filters=[("trial", "==", 2), ("joint", "==", 1)])
     np.testing.assert_array_equal(one.e_q.to_numpy(), h.errors[1, 0, :, 0])
+
+
+def test_output_levels_keep_the_trials_they_say(tmp_path):
+    s = setup_for("learner=first_order")
+    h = run_trials(s.loop, s.learner, s.scenario, 20, 0)  # past one row group of 16 trials
+    write_history(tmp_path / "all", h, s.keys)
+    full = read_summary(tmp_path / "all")
+    assert write_history(tmp_path / "last", h, s.keys, histories="last") == ["errors.parquet", "summary.parquet"]
+    last = read_errors(tmp_path / "last")
+    assert set(last.trial) == {20}
+    np.testing.assert_array_equal(last.e_q.to_numpy().reshape(3001, 2), h.errors[19, 0])
+    assert write_history(tmp_path / "summary", h, s.keys, histories="summary") == ["summary.parquet"]
+    assert not (tmp_path / "summary" / "errors.parquet").exists()
+    for level in ("last", "summary"):  # the summary is the same whatever the level
+        pd.testing.assert_frame_equal(read_summary(tmp_path / level), full, check_exact=True)
+    with pytest.raises(ConfigError, match="output.histories must be one of all, last, summary, got 'some'"):
+        write_history(tmp_path / "bad", h, s.keys, histories="some")
