@@ -37,6 +37,8 @@ RUN = [  # (overrides, words the one line must contain)
     (["feedback.law=pid"], "feedback.law"),
     (["feedback.k1=[1,2,3]"], "feedback.k1"),
     (["output.progress=sometimes"], "output.progress"),
+    (["output.histories=some"], "output.histories must be one of all, last, summary, got 'some'"),
+    (["-m", "--cfg", "job"], "-m and --cfg do not go together"),
     (["learner.B=[[1,2,3]]"], "learner.B"),
     (["learner._target_=no.such.Class"], "no.such.Class"),
     (["seed=-1"], "seed"),
@@ -179,6 +181,22 @@ def case_run_into_a_used_dir(capsys, tmp_path):
 
 def case_learn_step_bad_out(capsys, tmp_path):
     return ["learn-step", "--state", tmp_path / "s", "--out", tmp_path / "v.xlsx"], "unknown format"
+
+
+def case_reproduce_summary_only(capsys, tmp_path):
+    return ["reproduce", "--out", tmp_path / "r", "output.histories=summary"], "would drop them"
+
+
+def case_collect_not_a_sweep(capsys, tmp_path):
+    return ["collect", tmp_path], "is not a sweep directory"
+
+
+def case_collect_missing_dir(capsys, tmp_path):
+    return ["collect", tmp_path / "nope"], "no such directory"
+
+
+def case_tune_unknown_study(capsys, tmp_path):
+    return ["tune", "pd_q_frist_disturbance"], "no tuning study 'pd_q_frist_disturbance'"
 
 
 OTHER = [f for name, f in sorted(globals().items()) if name.startswith("case_")]
