@@ -23,8 +23,9 @@ def test_a_study_resumes_and_its_preset_reproduces_the_best_run(tmp_path):
 
     preset = OmegaConf.load(again.preset)
     assert preset.learner.name == "pd_q_first_tuned"
+    mine = again.preset.rename(presets / "tuned_in_this_test.yaml")  # experiments/ ships one of the same name
     res = subprocess.run(["flexilc", "run", f"hydra.searchpath=[file://{tmp_path / 'search'}]",
-                          f"experiment={again.preset.stem}", "trials=10", "output.rerun=false",
+                          f"experiment={mine.stem}", "trials=10", "output.rerun=false",
                           f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
     info = json.loads((tmp_path / "run" / "run.json").read_text())
