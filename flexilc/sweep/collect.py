@@ -6,8 +6,8 @@ A sweep directory (``flexilc run -m``) holds ``multirun.yaml`` and one folder pe
 ``jobs.parquet``
     One row per job of the sweep, started or not: ``job`` (Hydra's job number), ``status``
     (``complete``, ``diverged``, ``failed``, ``interrupted``, ``running`` — still running or
-    killed —, ``not started``), ``reason`` (why a job is not complete, else empty), ``dir``,
-    ``trials_completed``, ``wall_time_s``, ``final_max_abs_e_q`` (worst joint, last finished
+    killed —, ``unreadable`` — complete, but a file is missing or damaged —, ``not started``),
+    ``reason`` (why a job is not complete, else empty), ``dir``, ``trials_completed``, ``wall_time_s``, ``final_max_abs_e_q`` (worst joint, last finished
     trial, rad), the run keys ``learner``, ``scenario``, ``seed`` and one column per swept
     override, named by its key (``learner.B``, ``sim.dt``, …; a swept ``learner``, ``scenario``
     or ``seed`` is the run key's column).
@@ -20,6 +20,7 @@ A sweep directory (``flexilc run -m``) holds ``multirun.yaml`` and one folder pe
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,6 +100,8 @@ def scan_jobs(sweep_dir: Path) -> tuple[list[Job], list[str]]:
             overrides = list(OmegaConf.load(saved)) if saved.exists() else []
         status = info.get("status", "running")
         why = _reason(d, info, status, why if run is None else "")
+        if run is None and status == "complete":  # run.json says so, but a file is missing or unreadable
+            status = "unreadable"
         found.append(Job(num=job_info.get("num"), overrides=[str(o) for o in overrides], path=d, info=info,
                          status=status, reason=why, readable=run is not None))
     if planned is None:
@@ -134,8 +137,6 @@ def _reason(d: Path, info: dict, status: str, unreadable: str) -> str:
 
 
 def _read_info(d: Path) -> dict:
-    import json
-
     try:
         return json.loads((d / RUN_FILE).read_text())
     except (OSError, ValueError):

@@ -47,6 +47,11 @@ def test_histories_are_merged_on_request_with_the_swept_columns(tmp_path):
         assert len(job) == len(own) == round(3.0 / dt + 1) * 2
         assert (job.e_q.to_numpy() == own.e_q.to_numpy()).all()
     assert not (sweep / "collected" / "figures").exists()
+    damaged = next(p for p in sweep.iterdir() if p.name.startswith("1_"))
+    (damaged / "summary.parquet").write_bytes(b"PAR1 not parquet")
+    res = collect(sweep, "--no-figures")
+    assert res.returncode == 0 and "(1 complete, 1 unreadable)" in res.stdout
+    assert "flexilc: job 1 unreadable: summary.parquet is not readable Parquet" in res.stderr
 
 
 def test_not_a_sweep_is_one_line(tmp_path):
