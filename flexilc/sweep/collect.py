@@ -8,9 +8,10 @@ A sweep directory (``flexilc run -m``) holds ``multirun.yaml`` and one folder pe
     (``complete``, ``diverged``, ``failed``, ``interrupted``, ``running`` — still running or
     killed —, ``unreadable`` — complete, but a file is missing or damaged —, ``not started``),
     ``reason`` (why a job is not complete, else empty), ``dir``, ``trials_completed``,
-    ``wall_time_s``, ``final_max_abs_e_q`` (worst joint, last finished trial, rad), the run keys ``learner``, ``scenario``, ``seed`` and one column per swept
-    override, named by its key (``learner.B``, ``sim.dt``, …; a swept ``learner``, ``scenario``
-    or ``seed`` is the run key's column).
+    ``wall_time_s``, ``final_max_abs_e_q`` (worst joint, last finished trial, rad), the run keys
+    ``learner``, ``scenario``, ``seed`` and one column per swept override, named by its key
+    (``learner.B``, ``sim.dt``, …; a swept ``learner``, ``scenario`` or ``seed`` is the run key's
+    column).
 ``summary.parquet``
     Every readable job's summary rows (trial, joint, ``max_abs_*``, ``rms_*``) with ``job``,
     ``status``, ``reason`` and the swept columns.
