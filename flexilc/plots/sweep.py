@@ -36,12 +36,12 @@ def final_error_figure(jobs: pd.DataFrame, key: str, out_dir: Path) -> list[str]
             group = group.sort_values(key)
             x = np.array([position(v) for v in group[key]], dtype=float)
             ax.semilogy(x, group.final_max_abs_e_q, "o" if not numeric or len(group) < 3 else "o-", color=f"C{i}",
-                        ms=3.5, lw=1, label=f"{learner} ({len(group)} jobs)")
+                        ms=3.5, lw=1, label=f"{learner} ({_jobs(len(group))})")
         diverged = jobs[jobs.status == "diverged"]
         if len(diverged):
             top = complete.final_max_abs_e_q.max() if len(complete) else 1.0
             ax.semilogy([position(v) for v in diverged[key]], np.full(len(diverged), 3 * top), "x", color="red",
-                        ms=7, label=f"diverged ({len(diverged)} jobs)")
+                        ms=7, label=f"diverged ({_jobs(len(diverged))})")
         if not numeric:
             ax.set_xticks(range(len(levels)), [str(v) for v in levels], rotation=30 if len(levels) > 4 else 0)
         ax.set_xlabel(key)
@@ -62,9 +62,13 @@ def convergence_by_learner(summary: pd.DataFrame, out_dir: Path) -> list[str]:
             k = np.array(sorted(group.trial.unique()))
             ax.fill_between(k, by_trial.min().loc[k], by_trial.max().loc[k], color=f"C{i}", alpha=0.2, lw=0)
             ax.semilogy(k, by_trial.median().loc[k], "-o", color=f"C{i}", ms=2.5,
-                        label=f"{learner} ({group.job.nunique()} jobs)")
+                        label=f"{learner} ({_jobs(group.job.nunique())})")
         ax.set_xlabel("trial k")
         ax.set_ylabel("max|e_q|, worst joint (rad)")
         ax.set_title("convergence by learner: median over jobs, band from lowest to highest")
         ax.legend(loc="best")
         return save(fig, out_dir, "convergence_by_learner")
+
+
+def _jobs(n: int) -> str:
+    return f"{n} job" if n == 1 else f"{n} jobs"
