@@ -138,6 +138,8 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
     if left:
         study.optimize(run, n_trials=left, callbacks=[report], catch=(ConfigError,))
     done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not done:
+        raise ConfigError(f"no run of study {name!r} finished: every parameter set was refused (see conf/tune/{name}.yaml)")
     best = study.best_trial
     baseline, _ = objective([], spec)
     path = write_preset(spec, best.user_attrs["overrides"], best.value, baseline, len(done), storage,
