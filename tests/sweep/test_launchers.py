@@ -73,7 +73,7 @@ def test_submitit_slurm_composes_its_job_settings(tmp_path):
 
 
 @pytest.mark.slow
-def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path):
+def test_ray_launcher_runs_a_sweep_on_a_local_ray_instance(tmp_path, basic_result):
     import hydra_plugins.hydra_ray_launcher  # noqa: F401  (the ray extra: pip install -e ".[ray]")
     out, res = sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2")
-    check(out, res)
+    pd.testing.assert_series_equal(check(out, res), basic_result, check_exact=True)
