@@ -9,7 +9,7 @@ def test_sweep_bench_prints_consistent_figures():
     assert res.returncode == 0, res.stderr
     out = json.loads(res.stdout)
     assert out["jobs"] == 4 and out["full_jobs"] == 4
-    assert out["speedup"] == round(out["basic_s"] / out["joblib_s"], 2)
+    assert abs(out["speedup"] - out["basic_s"] / out["joblib_s"]) < 0.01  # the ratio of the two, up to rounding
     # a job's time in flexilc is part of its wall time; the rest is Hydra's
     assert 0 < out["job_in_flexilc_median_s"] < out["basic_per_job_s"]
     assert abs(out["job_outside_flexilc_s_basic"] + out["job_in_flexilc_median_s"] - out["basic_per_job_s"]) < 1e-3
