@@ -156,10 +156,10 @@ def write_preset(spec: TuneConfig, overrides: list[str], value: float, baseline:
     from flexilc.config.compose import compose_config
 
     cfg = compose_config([*spec.run, *overrides])
-    keys = [o.split("=", 1)[0].lstrip("+") for o in spec.run]
-    groups = [k for k in keys if (Path(CONFIG_DIR) / k).is_dir()]
+    run = {key.lstrip("+"): value for key, value in (o.split("=", 1) for o in spec.run)}
+    groups = {key: value for key, value in run.items() if (Path(CONFIG_DIR) / key).is_dir()}
     values = OmegaConf.create()
-    for key in [*(k for k in keys if k not in groups), *spec.params]:
+    for key in [*(k for k in run if k not in groups), *spec.params]:
         parts = key.split(".")
         while parts[-1].isdigit():  # learner.B.0 -> the whole learner.B
             parts.pop()
@@ -172,13 +172,10 @@ def write_preset(spec: TuneConfig, overrides: list[str], value: float, baseline:
         f"# Objective: worst-joint max|e_q| at trial {spec.trial}, seeds {list(spec.seeds)}: {value:.4g} rad tuned,",
         f"# {baseline:.4g} rad with the shipped `{' '.join(spec.run)}`.",
         "defaults:",
-        *[f"  - override /{g}: {_choice(spec.run, g)}" for g in groups],
+        *[f"  - override /{group}: {option}" for group, option in groups.items()],
     ]
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"{spec.preset}.yaml"
     path.write_text("\n".join(header) + "\n" + OmegaConf.to_yaml(values))
     return path
 
-
-def _choice(run: list[str], group: str) -> str:
-    return next(o.split("=", 1)[1] for o in run if o.split("=", 1)[0].lstrip("+") == group)

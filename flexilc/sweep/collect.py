@@ -21,7 +21,6 @@ A sweep directory (``flexilc run -m``) holds ``multirun.yaml`` and one folder pe
 
 from __future__ import annotations
 
-import json
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +32,7 @@ from omegaconf import OmegaConf
 from flexilc.errors import ConfigError
 from flexilc.io.atomic import atomic_path
 from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
-from flexilc.io.runinfo import RUN_FILE
+from flexilc.io.runinfo import RUN_FILE, read_run_info
 from flexilc.io.runs import check_run
 
 OUT_DIR = "collected"
@@ -138,8 +137,9 @@ def _reason(d: Path, info: dict, status: str, unreadable: str) -> str:
 
 
 def _read_info(d: Path) -> dict:
+    """run.json of a job that :func:`check_run` did not take, or {} when it is missing or unreadable."""
     try:
-        return json.loads((d / RUN_FILE).read_text())
+        return read_run_info(d)
     except (OSError, ValueError):
         return {}
 
