@@ -6,6 +6,7 @@ each run's saved config); nothing here simulates.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,6 +17,9 @@ from flexilc.experiment import Experiment
 from flexilc.io.runs import SavedRun
 
 HOLDS, FAILS, CONDITIONAL = "holds", "does not hold", "holds only under stated conditions"
+
+#: The scenarios of the claims 6.1, 6.2 and 6.3, in the order of the claims table.
+CLAIM_SCENARIOS = ("nominal", "initial_error", "disturbance")
 
 
 @dataclass
@@ -74,10 +78,22 @@ def _cause(t: float, kink_s: float, delta: list[float]) -> str:
     return "error content the learner has not (yet) learned"
 
 
+def _rank(name: str, order: Sequence[str]) -> tuple[int, str]:
+    """Position of ``name`` in ``order``; names not there come after, by name."""
+    return (order.index(name), "") if name in order else (len(order), name)
+
+
+def claims_order(runs: list[SavedRun], learners: Sequence[str]) -> list[SavedRun]:
+    """``runs`` by scenario (the claims table's: nominal, initial_error, disturbance), then by learner
+    in the order of ``learners``; runs of the same pair keep their path order."""
+    return sorted(runs, key=lambda r: (_rank(r.scenario, CLAIM_SCENARIOS), _rank(r.learner, learners), str(r.path)))
+
+
 def best_learner_lines(runs: list[SavedRun], kink_s: float) -> list[str]:
-    """Per scenario: the learner with the lowest last-trial max|e_q|, where that error sits, and why."""
+    """Per scenario, in the order of ``runs``: the learner with the lowest last-trial max|e_q|, where
+    that error sits, and why."""
     lines = []
-    for scenario in sorted({r.scenario for r in runs}):
+    for scenario in dict.fromkeys(r.scenario for r in runs):
         group = [r for r in runs if r.scenario == scenario and len(max_err(r))]
         best = min(group, key=lambda r: max_err(r)[-1])
         e, delta = max_err(best), list(best.config().scenario.delta)
@@ -170,8 +186,15 @@ def _cell(text: str) -> str:
 
 
 def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[str]], threshold: float,
-                 window: tuple[float, float], figures: list[str], wall_s: float | None = None) -> tuple[Path, list[Claim]]:
-    """Write report.md into ``out_dir``; return its path and the claims."""
+                 window: tuple[float, float], figures: list[str], wall_s: float | None = None,
+                 also_shown: dict[str, list[str]] | None = None) -> tuple[Path, list[Claim]]:
+    """Write report.md into ``out_dir``; return its path and the claims.
+
+    The per-run sections list the runs by scenario, then by learner: the ``families`` in the order of
+    the claims table, then the ``also_shown`` learners, then any other learner by name.
+    """
+    learners = [m for group in (families, also_shown or {}) for members in group.values() for m in members]
+    runs = claims_order(runs, learners)
     index = {(r.learner, r.scenario): r for r in runs}
     claims = []
     for family, pair in families.items():

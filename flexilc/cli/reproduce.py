@@ -95,5 +95,5 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
     files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir)
     wall = time.perf_counter() - started
     path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
-                                files, wall_s=wall)
+                                files, wall_s=wall, also_shown=spec.also_shown)
     return path, claims, wall
