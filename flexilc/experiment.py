@@ -92,10 +92,11 @@ class Experiment:
         history.keys = dict(self.keys)
         return history
 
-    def analyze(self, trials: int | None = None):
+    def analyze(self, trials: int | None = None, on_step: Callable[[int, int, str], None] | None = None):
         """Convergence analysis on the nominal model (:mod:`flexilc.analysis`); returns an
         :class:`~flexilc.analysis.result.AnalysisResult`. The eq. 7 analysis for the paper's law,
-        the linearised-model check for any other learner."""
+        the linearised-model check for any other learner; ``on_step(done, total, label)`` is called
+        as each of its steps starts (:mod:`flexilc.analysis.steps`)."""
         from flexilc.analysis.analyze import analyze
         from flexilc.analysis.any_learner import analyze_any
         from flexilc.learners import HigherOrderILC
@@ -108,7 +109,9 @@ class Experiment:
         check_memory(estimate, budget_bytes(self.memory_budget_gb),
                      f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
                      "raise sim.dt, shorten sim.T or lower trials")
-        return analyze(self, trials=trials) if isinstance(self.learner, HigherOrderILC) else analyze_any(self, trials)
+        if isinstance(self.learner, HigherOrderILC):
+            return analyze(self, trials=trials, on_step=on_step)
+        return analyze_any(self, trials, on_step=on_step)
 
     def save(self, history: History, out_dir: str | Path, rerun: bool = True, histories: str = "all", **info) -> list[str]:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet`` (the trials ``histories``

@@ -15,7 +15,8 @@ from flexilc.analysis.convergence import one_trial_norm, predict_errors, spectra
 from flexilc.analysis.eq8 import eq8_sums
 from flexilc.analysis.frequency import frequency_map, reference_energy_band
 from flexilc.analysis.lifted import OneTrialMaps, lifted_model
-from flexilc.analysis.result import AnalysisResult
+from flexilc.analysis.result import AnalysisResult, worst_ratio
+from flexilc.analysis.steps import OnStep, Steps
 from flexilc.driver import run_trials, trial_errors
 from flexilc.errors import DivergenceError
 from flexilc.scenario import Scenario
@@ -58,11 +59,19 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
 
 
 def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
-            configurations: dict[str, np.ndarray] | None = None) -> AnalysisResult:
-    """Run every check on ``setup`` (a :class:`flexilc.Experiment` with an eq. 7 learner)."""
+            configurations: dict[str, np.ndarray] | None = None, on_step: OnStep | None = None) -> AnalysisResult:
+    """Run every check on ``setup`` (a :class:`flexilc.Experiment` with an eq. 7 learner).
+
+    ``on_step(done, total, label)`` is called as each step starts (:mod:`flexilc.analysis.steps`):
+    the linearisation, ρ, each simulated and each predicted trial, ‖M_1‖₂ (first order) and the
+    frequency map at each configuration.
+    """
     loop, learner = setup.nominal, setup.learner
+    configurations = configurations or default_configurations(setup)
+    steps = Steps(2 + 2 * trials + (learner.order == 1) + len(configurations), on_step)
     timings = {}
     t0 = time.perf_counter()
+    steps("linearising the first trial")
     eq8 = eq8_sums(loop, learner)
 
     # the linearisation trajectory: first trial of the nominal plant, v = 0, exact initial state
@@ -77,34 +86,38 @@ def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
     model = lifted_model(loop, learner, x0, v0)
     timings["lifted_jacobian_s"] = time.perf_counter() - t1
     maps = OneTrialMaps(learner, model)
+    steps("spectral radius")
     t1 = time.perf_counter()
     rho = spectral_radius(maps)
     timings["spectral_radius_s"] = time.perf_counter() - t1
 
     # predicted (linear, lifted) against simulated (nonlinear) error norms, nominal plant
-    simulated = run_trials(loop, learner, Scenario(name="nominal"), trials, seed=0)
+    simulated = run_trials(loop, learner, Scenario(name="nominal"), trials, seed=0,
+                           on_trial=steps.trials("simulating", trials))
     errors_1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
-    predicted = predict_errors(learner, model, learner.learning_error(errors_1), errors_1[0], trials)
+    predicted = predict_errors(learner, model, learner.learning_error(errors_1), errors_1[0], trials,
+                               on_trial=steps.trials("predicting", trials))
     sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)
 
     if learner.order == 1:
+        steps("‖M_1‖₂")
         t1 = time.perf_counter()
-        bound = one_trial_norm(maps)
+        bound = {"value": one_trial_norm(maps), "method": "‖M_1‖₂ = ‖Q(I − B·H)‖₂ of the lifted one-trial map "
+                 "(largest singular value, ARPACK)"}
         timings["monotonic_bound_s"] = time.perf_counter() - t1
-        bound_method = "‖M_1‖₂ = ‖Q(I − B·H)‖₂ of the lifted one-trial map (largest singular value, ARPACK)"
     else:
-        ratios = predicted["norm_e_q"][1:] / predicted["norm_e_q"][:-1]
-        bound = float(ratios.max())
-        bound_method = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ predicted by the lifted model "
-                        "(the one-step norm of a block companion is ≥ 1 for any p > 1)")
+        bound = worst_ratio(predicted["norm_e_q"], "predicted by the lifted model (the one-step norm of a "
+                            "block companion is ≥ 1 for any p > 1)")
 
     if omega is None:
         omega = np.geomspace(0.05, np.pi / loop.grid.dt, 600)
-    configurations = configurations or default_configurations(setup)
-    freq = frequency_map(loop, learner, configurations, omega, trials)
+    freq = {}
+    for name, q_star in configurations.items():
+        steps(f"frequency map at the {name} pose")
+        freq.update(frequency_map(loop, learner, {name: q_star}, omega, trials))
     omega_ref = reference_energy_band(loop)
     bands = {name: c["bands"] for name, c in freq.items()}
-    label, reason = verdict(rho["value"], bound, learner.order, predicted["norm_e_q"], eq8, bands, omega_ref)
+    label, reason = verdict(rho["value"], bound["value"], learner.order, predicted["norm_e_q"], eq8, bands, omega_ref)
     timings["total_s"] = time.perf_counter() - t0
 
     sim_max = simulated.max_abs("e_q")
@@ -112,7 +125,7 @@ def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
     track = np.abs(predicted["norm_e_q"][:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
     return AnalysisResult(
         learner=setup.keys["learner"], order=learner.order, verdict=label, reason=reason, eq8_sum=eq8,
-        spectral_radius=rho, monotonic_bound={"value": bound, "method": bound_method},
+        spectral_radius=rho, monotonic_bound=bound,
         frequency_map={
             "reference_band_rad_s": omega_ref,
             "configurations": {name: {k: v for k, v in c.items() if k != "factor"}

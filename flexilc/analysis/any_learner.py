@@ -13,20 +13,22 @@ nominal model predicts: neither the mismatched plant nor the noise of a scenario
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
 from flexilc.analysis.lifted import trial_model
-from flexilc.analysis.result import AnalysisResult
+from flexilc.analysis.result import AnalysisResult, worst_ratio
+from flexilc.analysis.steps import OnStep, Steps
 from flexilc.driver import run_trials, trial_errors
 from flexilc.scenario import Scenario
 
-BOUND_METHOD = ("max over k of ‖e_q,k+1‖ / ‖e_q,k‖ with the learner run against the nominal trial map "
-                "linearised along trial 1 (v = 0)")
+BOUND_HOW = "with the learner run against the nominal trial map linearised along trial 1 (v = 0)"
 
 
-def predicted_errors(setup, trials: int) -> dict:
-    """Errors the linearised nominal model predicts for trials 1…K under the learner.
+def predicted_errors(setup, trials: int, on_trial: Callable[[int], None] | None = None) -> dict:
+    """Errors the linearised nominal model predicts for trials 1…K under the learner; ``on_trial(k)``
+    is called after each predicted trial k (1-based), for progress.
 
     Returns
     -------
@@ -41,7 +43,7 @@ def predicted_errors(setup, trials: int) -> dict:
     e1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
     vs, es, norms, max_abs = [], [], [], []
     v = np.zeros((N, n))
-    for _ in range(trials):
+    for k in range(1, trials + 1):
         dx = model.state_change(v)
         ddq = np.einsum("jab,jb->ja", model.ddq_x, dx) + np.einsum("jab,jb->ja", model.ddq_v, v)
         e = e1 - np.stack([dx[:, :n], dx[:, n:2 * n], ddq])
@@ -51,20 +53,26 @@ def predicted_errors(setup, trials: int) -> dict:
         es.insert(0, e)
         del vs[learner.order:], es[learner.order:]
         v = learner.next_input(vs, es)
+        if on_trial is not None:
+            on_trial(k)
     return {"norm_e_q": np.array(norms), "max_abs_e_q": np.array(max_abs)}
 
 
-def analyze_any(setup, trials: int = 30) -> AnalysisResult:
+def analyze_any(setup, trials: int = 30, on_step: OnStep | None = None) -> AnalysisResult:
     """Predicted against simulated error norms and a verdict, for the learner of ``setup`` (a
     :class:`flexilc.Experiment`); eq. 8, ρ and the frequency map are left empty: they are defined
-    for eq. 7 only."""
+    for eq. 7 only. ``on_step(done, total, label)`` is called as each predicted and each simulated
+    trial starts (:mod:`flexilc.analysis.steps`)."""
     t0 = time.perf_counter()
-    predicted = predicted_errors(setup, trials)
-    simulated = run_trials(setup.nominal, setup.learner, Scenario(name="nominal"), trials, seed=0)
+    steps = Steps(2 * trials, on_step)
+    predicted = predicted_errors(setup, trials, on_trial=steps.trials("predicting", trials))
+    simulated = run_trials(setup.nominal, setup.learner, Scenario(name="nominal"), trials, seed=0,
+                           on_trial=steps.trials("simulating", trials))
     sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)
     pred = predicted["norm_e_q"]
+    monotonic = worst_ratio(pred, BOUND_HOW)
+    bound = monotonic["value"]
     ratios = pred[1:] / pred[:-1]
-    bound = float(ratios.max()) if ratios.size else float("nan")
     if not np.all(np.isfinite(pred)) or pred[-1] >= pred[0]:
         label, reason = "does not converge", (f"the predicted error norm goes from {pred[0]:.4g} to {pred[-1]:.4g} rad "
                                               f"in {trials} trials")
@@ -81,7 +89,7 @@ def analyze_any(setup, trials: int = 30) -> AnalysisResult:
     gap = np.abs(pred[:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
     return AnalysisResult(
         learner=setup.keys["learner"], order=setup.learner.order, verdict=label, reason=reason,
-        monotonic_bound={"value": bound, "method": BOUND_METHOD},
+        monotonic_bound=monotonic,
         trials={
             "predicted_norm_e_q": pred.tolist(), "simulated_norm_e_q": sim_norm.tolist(),
             "predicted_max_abs_e_q": predicted["max_abs_e_q"].tolist(),

@@ -17,6 +17,8 @@ solver on a matrix of size 10⁴ returns wrong eigenvalues. So:
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from scipy.sparse.linalg import LinearOperator, eigs, svds
 
@@ -77,7 +79,7 @@ def one_trial_norm(maps: OneTrialMaps) -> float:
 
 
 def predict_errors(learner: HigherOrderILC, model: LiftedModel | LTVLifted, eps_1: np.ndarray, e_q_1: np.ndarray,
-                   trials: int) -> dict:
+                   trials: int, on_trial: Callable[[int], None] | None = None) -> dict:
     """Error norms that the linear model predicts for trials 1…K.
 
     Parameters
@@ -86,6 +88,8 @@ def predict_errors(learner: HigherOrderILC, model: LiftedModel | LTVLifted, eps_
         Learning error ε and link-angle error of trial 1 (v_1 = 0, the linearisation point).
     trials : int
         K.
+    on_trial : callable, optional
+        ``on_trial(k)`` after each predicted trial k (1-based), for progress.
 
     Returns
     -------
@@ -96,7 +100,7 @@ def predict_errors(learner: HigherOrderILC, model: LiftedModel | LTVLifted, eps_
     N, n = eps_1.shape
     vs, epss, max_abs, norm_q, norm_eps = [], [], [], [], []
     v = np.zeros((N, n))
-    for _ in range(trials):
+    for k in range(1, trials + 1):
         eps = eps_1 - model.H_mv(v.ravel()).reshape(N, n)
         e_q = e_q_1 - model.Gq_mv(v.ravel()).reshape(N, n)
         max_abs.append(np.abs(e_q).max(axis=0))
@@ -106,4 +110,6 @@ def predict_errors(learner: HigherOrderILC, model: LiftedModel | LTVLifted, eps_
         epss.insert(0, eps)
         v = learner.update(vs[: learner.order], epss[: learner.order])
         del vs[learner.order:], epss[learner.order:]
+        if on_trial is not None:
+            on_trial(k)
     return {"max_abs_e_q": np.array(max_abs), "norm_e_q": np.array(norm_q), "norm_eps": np.array(norm_eps)}

@@ -21,6 +21,29 @@ def _jsonable(obj):
     return obj
 
 
+def worst_ratio(norm_e_q: np.ndarray, how: str) -> dict:
+    """The monotonic bound of a learner that has no one-trial norm: the worst one-trial ratio of
+    predicted error norms.
+
+    Parameters
+    ----------
+    norm_e_q : ndarray, shape (K,)
+        ‖e_q,k‖₂ predicted for trials k = 1…K, rad.
+    how : str
+        How they were predicted, for the ``method`` text.
+
+    Returns
+    -------
+    dict
+        ``value`` max over k < K of ‖e_q,k+1‖₂ / ‖e_q,k‖₂ (NaN for K < 2), ``method`` and ``trials`` = K.
+        The value depends on K: it is a maximum over the K − 1 ratios, so more trials can only
+        raise it (towards 1, as the error settles at its floor).
+    """
+    ratios = norm_e_q[1:] / norm_e_q[:-1]
+    return {"value": float(ratios.max()) if ratios.size else float("nan"),
+            "method": f"max over k < K of ‖e_q,k+1‖₂ / ‖e_q,k‖₂ {how}; K = trials", "trials": int(len(norm_e_q))}
+
+
 @dataclass(frozen=True)
 class AnalysisResult:
     """The convergence analysis of one learner on the nominal plant.
@@ -36,7 +59,8 @@ class AnalysisResult:
     reason : str
         Why, with the numbers.
     monotonic_bound : dict
-        ``value`` and ``method`` of the bound on one-trial growth.
+        ``value`` and ``method`` of the bound on one-trial growth; ``trials`` (K) when it is the
+        worst one-trial ratio over K predicted trials (:func:`worst_ratio`), which depends on K.
     trials : dict
         Predicted and simulated error norms per trial (rad) and the simulated run's status.
     timings_s : dict
@@ -65,6 +89,15 @@ class AnalysisResult:
     frequency_map: dict | None = None
     omega: np.ndarray | None = None
     factors: dict | None = None
+
+    @property
+    def bound_text(self) -> str:
+        """The monotonic bound and what it is, e.g. ``‖M_1‖₂ = 1.586`` or ``0.9935 (worst one-trial ratio
+        of predicted ‖e_q‖₂, trials 1–30; more trials can only raise it)``."""
+        value, K = self.monotonic_bound["value"], self.monotonic_bound.get("trials")
+        if K is None:
+            return f"‖M_1‖₂ = {value:.4g}"
+        return f"{value:.4g} (worst one-trial ratio of predicted ‖e_q‖₂, trials 1–{K}; more trials can only raise it)"
 
     @property
     def predicted_norm(self) -> np.ndarray:

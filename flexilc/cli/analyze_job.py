@@ -8,22 +8,39 @@ from pathlib import Path
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from flexilc.cli.progress import progress
 from flexilc.experiment import Experiment
 
 ANALYSIS_FILE = "analysis.json"
 
 
+def scenario_note(scenario: str) -> str | None:
+    """The line saying that ``analyze`` leaves the chosen scenario out, or None for ``nominal``."""
+    if scenario == "nominal":
+        return None
+    return (f"  scenario={scenario} is not analysed: analyze uses the nominal plant, the exact initial state "
+            f"and no noise (flexilc run simulates {scenario})")
+
+
 def analyze_task(cfg: DictConfig) -> dict:
-    """Hydra task function of ``flexilc analyze``."""
+    """Hydra task function of ``flexilc analyze``; a progress bar on stderr follows ``output.progress``."""
     from flexilc.plots.analysis import frequency_map_figure, predicted_vs_simulated_figure
 
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     exp = Experiment.from_config(cfg)
-    result = exp.analyze()
-    files = predicted_vs_simulated_figure(result, out_dir)
+    with progress(1, f"analyze {exp.keys['learner']}", cfg.output.progress, unit="step") as bar:
+
+        def on_step(done: int, total: int, label: str) -> None:
+            bar.total, bar.n = total + 1, done          # + 1: the figures
+            bar.set_postfix_str(label)
+
+        result = exp.analyze(on_step=on_step)
+        on_step(bar.total - 1, bar.total - 1, "figures")
+        files = predicted_vs_simulated_figure(result, out_dir)
+        if result.frequency_map is not None:
+            files = frequency_map_figure(result, out_dir) + files
     if result.frequency_map is not None:
-        files = frequency_map_figure(result, out_dir) + files
         eq8 = result.eq8_sum
         numbers = (f"eq. 8 sum = {eq8['value']:.4g} ({'holds' if eq8['holds'] else 'fails'}), "
                    f"spectral radius = {result.spectral_radius['value']:.6g}, ")
@@ -31,8 +48,10 @@ def analyze_task(cfg: DictConfig) -> dict:
         numbers = "linearised nominal model, "
     payload = result.to_json(figures=files)
     (out_dir / ANALYSIS_FILE).write_text(json.dumps(payload, indent=2) + "\n")
+    note = scenario_note(exp.keys["scenario"])
     print(f"flexilc analyze {result.learner}: {result.verdict}\n"
-          f"  {numbers}monotonic bound = {result.monotonic_bound['value']:.4g}\n"
+          f"  {numbers}monotonic bound = {result.bound_text}\n"
           f"  why: {result.reason}\n"
-          f"  -> {out_dir / ANALYSIS_FILE} ({result.timings_s['total_s']:.1f} s)")
+          + (f"{note}\n" if note else "")
+          + f"  -> {out_dir / ANALYSIS_FILE} ({result.timings_s['total_s']:.1f} s)")
     return payload

@@ -4,13 +4,27 @@ import subprocess
 import pytest
 
 
-@pytest.mark.parametrize("learner,verdict", [("first_order", "does not converge"),
-                                             ("pd_q_first", "converges")])
-def test_analyze_writes_analysis_json_with_a_verdict(tmp_path, learner, verdict):
+@pytest.mark.parametrize("learner,verdict,scenario,progress", [
+    ("first_order", "does not converge", "nominal", "auto"),
+    ("pd_q_first", "converges", "disturbance", "always")])
+def test_analyze_writes_analysis_json_with_a_verdict(tmp_path, learner, verdict, scenario, progress):
     out = tmp_path / learner
-    res = subprocess.run(["flexilc", "analyze", f"learner={learner}", "sim.T=0.6", "trials=8",
-                          f"hydra.run.dir={out}"], capture_output=True, text=True, timeout=300)
+    res = subprocess.run(["flexilc", "analyze", f"learner={learner}", f"scenario={scenario}", "sim.T=0.6", "trials=8",
+                          f"output.progress={progress}", f"hydra.run.dir={out}"],
+                         capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
+    # the scenario is not analysed, and the output says so in one line
+    note = [line for line in res.stdout.splitlines() if "is not analysed" in line]
+    assert note == ([] if scenario == "nominal" else
+                    [f"  scenario={scenario} is not analysed: analyze uses the nominal plant, the exact initial "
+                     f"state and no noise (flexilc run simulates {scenario})"])
+    # progress on stderr: each step by name with `always`, nothing with `auto` off a terminal
+    bar = res.stderr.replace("\r", "\n")
+    if progress == "always":
+        assert f"analyze {learner}" in bar and "simulating trial 8/8" in bar and "figures" in bar
+    else:
+        assert res.stderr == ""
+    assert "monotonic bound = ‖M_1‖₂ = " in res.stdout   # first order: a norm, not a ratio over the trials
     data = json.loads((out / "analysis.json").read_text())
     for key in ("eq8_sum", "spectral_radius", "monotonic_bound", "verdict", "frequency_map"):
         assert key in data
