@@ -9,6 +9,7 @@ defaults:
   - reference: paper
   - experiment: null   # named presets in experiments/, e.g. experiment=sec6_1_nominal_pd_q_first
   - override hydra/sweeper: flexilc  # Hydra's basic sweeper, checking big sweeps quickly (hydra_plugins/flexilc_sweeper)
+  - override hydra/job_logging: stdout  # log records to the terminal only: no (empty) flexilc.log in every run folder
 
 trials: 30             # number of learning trials (≥ 1); the first runs with v = 0
 seed: 0                # seed of the measurement noise

@@ -31,6 +31,7 @@ def test_analyze_writes_analysis_json_with_a_verdict(tmp_path, learner, verdict,
     assert data["verdict"].startswith(verdict) and verdict in res.stdout
     assert len(data["trials"]["predicted_norm_e_q"]) == 8
     assert (out / "frequency_map.png").exists() and (out / "predicted_vs_simulated.pdf").exists()
+    assert not (out / "flexilc.log").exists()   # Hydra's job log would stay empty (conf/config.yaml)
 
 
 def test_analyze_an_unstable_closed_loop_exits_3_with_one_line(tmp_path):

@@ -28,6 +28,7 @@ def test_run_writes_histories_snapshot_and_run_info(tmp_path):
     last = summary[summary.trial == 3].sort_values("joint").max_abs_e_q.to_numpy()
     assert last.tolist() == pytest.approx(info["max_abs_e_q_last"])
     assert (out / "run.rrd").stat().st_size > 0
+    assert not (out / "flexilc.log").exists()   # Hydra's job log would stay empty (conf/config.yaml)
 
 
 @pytest.mark.parametrize("override,named", [
