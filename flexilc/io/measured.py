@@ -8,8 +8,10 @@ A log is Parquet or CSV (by suffix) in the long layout of ``errors.parquet``: on
 - ``q``: link angle, rad; ``v``: the learning input that was applied, N·m;
 - optional ``dq`` (rad/s), ``ddq`` (rad/s²), ``u`` (motor torque, N·m).
 
-Every problem is a :class:`~flexilc.errors.ConfigError` whose one line names the file, the
-column and the row (0-based, as in pandas). Missing ``dq``/``ddq`` are derived from ``q`` by a
+The columns and their types are those of :data:`flexilc.io.schema.MEASURED` (checked there, on
+the footer of a Parquet log; a CSV log's values are checked cell by cell). Every problem is a
+:class:`~flexilc.errors.ConfigError` whose one line names the file, the column and the row
+(0-based, as in pandas). Missing ``dq``/``ddq`` are derived from ``q`` by a
 zero-phase Butterworth low-pass (``measured.derive``) and central differences (:func:`derive_rates`).
 """
 
@@ -22,14 +24,16 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from flexilc.angles import check_radians
 from flexilc.errors import ConfigError
+from flexilc.io.schema import MEASURED, DamagedFileError, check_columns, read_table, unit_of
 from flexilc.learners.q_filter import ZeroPhaseLowPass
 from flexilc.sim.grid import TimeGrid
 
-REQUIRED = ("t", "joint", "q", "v")
-OPTIONAL = ("dq", "ddq", "u")
-UNITS = {"t": "s", "q": "rad", "dq": "rad/s", "ddq": "rad/s²", "v": "N·m", "u": "N·m"}
-_UNIT_SUFFIX = re.compile(r"^(t|q|dq|ddq|v|u)\s*[_\[( ]\s*([^\])]*)[\])]?$")
+REQUIRED = tuple(MEASURED.schema.names)
+OPTIONAL = tuple(MEASURED.optional.names)
+UNITS = {f.name: unit_of(f) for f in (*MEASURED.schema, *MEASURED.optional) if unit_of(f)}
+_UNIT_SUFFIX = re.compile(rf"^({'|'.join(UNITS)})\s*[_\[( ]\s*([^\])]*)[\])]?$")
 
 
 @dataclass(frozen=True)
@@ -65,9 +69,13 @@ def _read_table(path: Path) -> pd.DataFrame:
     suffix = path.suffix.lower()
     try:
         if suffix == ".parquet":
-            return pd.read_parquet(path)
+            return read_table(path, MEASURED).to_pandas()
         if suffix == ".csv":
-            return pd.read_csv(path)
+            frame = pd.read_csv(path)
+            check_columns(path, MEASURED, frame.columns)
+            return frame
+    except DamagedFileError:
+        raise
     except pd.errors.EmptyDataError:
         raise ConfigError(f"{path}: the file is empty") from None
     except (OSError, ValueError, pd.errors.ParserError) as exc:
@@ -76,16 +84,12 @@ def _read_table(path: Path) -> pd.DataFrame:
 
 
 def _numeric_columns(path: Path, df: pd.DataFrame) -> pd.DataFrame:
-    """The known columns of ``df`` as numbers, after checking names, presence and every value."""
+    """The known columns of ``df`` as numbers, after checking unit suffixes and every value."""
     for col in df.columns:
         m = _UNIT_SUFFIX.match(str(col))
         if m and str(col) not in UNITS:
             raise ConfigError(f"{path}: column {col!r} carries a unit of its own; flexilc reads column "
                               f"{m.group(1)!r} in {UNITS[m.group(1)]} (SI units, no suffix)")
-    missing = [c for c in REQUIRED if c not in df.columns]
-    if missing:
-        raise ConfigError(f"{path}: column {missing[0]!r} is missing (a measured trial needs {', '.join(REQUIRED)}; "
-                          f"found {', '.join(map(str, df.columns)) or 'no columns'})")
     if df.empty:
         raise ConfigError(f"{path}: the file has the columns but no rows")
     numeric = {}
@@ -170,10 +174,7 @@ def read_measured(path: str | Path, grid: TimeGrid, n_joints: int, q_bound: floa
         raise ConfigError(f"{path}: column 't': {t0.size} samples per joint (0 … {t0[-1]:g} s), the config's horizon "
                           f"needs {grid.n_samples} (0 … {grid.T:g} s at {grid.dt:g} s)")
     q = columns["q"]
-    worst = np.unravel_index(np.argmax(np.abs(q)), q.shape)
-    if abs(q[worst]) > q_bound:
-        raise ConfigError(f"{path}: column 'q', joint {worst[1] + 1}: |q| = {abs(q[worst]):.4g} beyond sim.q_bound = "
-                          f"{q_bound:g} rad (degrees instead of rad?)")
+    check_radians(q, q_bound, f"{path}: column 'q'")
     derived = tuple(c for c in ("dq", "ddq") if c not in columns)
     if derived:
         dq, ddq = derive_rates(q, grid.dt, derive["cutoff_hz"], derive["order"])

@@ -11,6 +11,9 @@ error signal and the run keys.
 How much of the histories a run keeps is its output level (``output.histories``, :data:`HISTORIES`):
 ``all`` writes every trial to errors.parquet, ``last`` only the last trial, ``summary`` no
 errors.parquet at all (summary.parquet is always written).
+
+The columns, their types and units are declared once in :mod:`flexilc.io.schema`: the tables
+are cast to those schemas here, and :func:`read_errors` and :func:`read_summary` check them.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ import pyarrow.parquet as pq
 from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
 from flexilc.io.atomic import AtomicFile, atomic_path
+from flexilc.io.schema import ERRORS, SUMMARY, FileKind, read_table
 
 ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
@@ -43,13 +47,14 @@ def check_histories(level: str) -> str:
     return level
 
 
-def _with_keys(columns: dict, n_rows: int, keys: dict) -> pa.Table:
+def _with_keys(columns: dict, n_rows: int, keys: dict, kind: FileKind) -> pa.Table:
+    """The table of ``columns`` and the run ``keys``, cast to the schema ``kind`` declares (its readers check it)."""
     arrays = {name: pa.array(values) for name, values in columns.items()}
     for key in ("learner", "scenario"):
         arrays[key] = pa.DictionaryArray.from_arrays(pa.array(np.zeros(n_rows, dtype=np.int32)),
                                                      pa.array([str(keys[key])]))
     arrays["seed"] = pa.array(np.full(n_rows, int(keys["seed"]), dtype=np.int64))
-    return pa.table(arrays)
+    return pa.table(arrays).cast(kind.schema)
 
 
 def errors_table(history: History, keys: dict) -> pa.Table:
@@ -62,7 +67,7 @@ def errors_table(history: History, keys: dict) -> pa.Table:
     for i, name in enumerate(SIGNALS):
         columns[name] = history.errors[:, i].ravel()
     columns["v"] = history.v.ravel()
-    return _with_keys(columns, K * N * n, keys)
+    return _with_keys(columns, K * N * n, keys, ERRORS)
 
 
 def summary_columns(history: History) -> dict[str, np.ndarray]:
@@ -80,7 +85,7 @@ def summary_columns(history: History) -> dict[str, np.ndarray]:
 
 def summary_table(history: History, keys: dict) -> pa.Table:
     """Per (trial, joint) maxima and RMS of each error signal, with the run keys."""
-    return _with_keys(summary_columns(history), history.n_trials * history.n_joints, keys)
+    return _with_keys(summary_columns(history), history.n_trials * history.n_joints, keys, SUMMARY)
 
 
 class ParquetWriter:
@@ -132,7 +137,7 @@ class ParquetWriter:
             files.insert(0, ERRORS_FILE)
         columns = {c: np.concatenate([rows[c] for rows in self._summaries]) for c in self._summaries[0]}
         with atomic_path(self.out_dir / SUMMARY_FILE) as tmp:
-            pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys), tmp, compression="zstd")
+            pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys, SUMMARY), tmp, compression="zstd")
         return files
 
     def abort(self) -> None:
@@ -152,8 +157,10 @@ def write_history(out_dir: Path, history: History, keys: dict, histories: str = 
 
 
 def read_errors(run_dir: Path) -> pd.DataFrame:
-    return pd.read_parquet(Path(run_dir) / ERRORS_FILE)
+    """errors.parquet of ``run_dir``, checked against :data:`~flexilc.io.schema.ERRORS`."""
+    return read_table(Path(run_dir) / ERRORS_FILE, ERRORS).to_pandas()
 
 
 def read_summary(run_dir: Path) -> pd.DataFrame:
-    return pd.read_parquet(Path(run_dir) / SUMMARY_FILE)
+    """summary.parquet of ``run_dir``, checked against :data:`~flexilc.io.schema.SUMMARY`."""
+    return read_table(Path(run_dir) / SUMMARY_FILE, SUMMARY).to_pandas()

@@ -14,6 +14,7 @@ from omegaconf import OmegaConf
 from flexilc.errors import ConfigError, DivergenceError
 from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE, read_errors, read_summary
 from flexilc.io.runinfo import RUN_FILE, read_run_info
+from flexilc.io.schema import ERRORS, SUMMARY, DamagedFileError, check_columns
 
 
 @dataclass
@@ -53,11 +54,16 @@ class SavedRun:
 
 #: Statuses of a run whose files are complete (a diverged run holds its finished trials).
 READABLE = ("complete", "diverged")
-_COLUMNS = {"trial", "joint", "max_abs_e_q", "rms_e_q", "learner", "scenario"}
+#: The Parquet files of a run, and their declared columns.
+KINDS = {SUMMARY_FILE: SUMMARY, ERRORS_FILE: ERRORS}
 
 
 def check_run(path: Path) -> tuple[SavedRun | None, str]:
-    """(run, "") for a complete, readable run directory, else (None, why it is skipped)."""
+    """(run, "") for a complete, readable run directory, else (None, why it is skipped).
+
+    Readable: run.json says complete or diverged with a finished trial, and each Parquet file
+    opens with the columns :mod:`flexilc.io.schema` declares (only its footer is read).
+    """
     try:
         info = read_run_info(path)
     except FileNotFoundError:
@@ -74,15 +80,17 @@ def check_run(path: Path) -> tuple[SavedRun | None, str]:
         return None, why.get(status, f"status {status!r}")
     if not info.get("trials_completed"):
         return None, f"status {status} with no finished trial ({info.get('diverged_reason') or 'nothing to show'})"
-    for name in (SUMMARY_FILE, ERRORS_FILE) if info.get("histories", "all") != "summary" else (SUMMARY_FILE,):
+    for name in KINDS if info.get("histories", "all") != "summary" else (SUMMARY_FILE,):
         try:
             schema = pq.read_schema(path / name)
         except FileNotFoundError:
             return None, f"{name} is missing although {RUN_FILE} says {status}"
         except (OSError, pa.ArrowException) as exc:
             return None, f"{name} is not readable Parquet ({' '.join(str(exc).split())[:80]})"
-        if name == SUMMARY_FILE and not _COLUMNS <= set(schema.names):
-            return None, f"{name} lacks the columns of a flexilc summary"
+        try:
+            check_columns(path / name, KINDS[name], schema)
+        except DamagedFileError as exc:
+            return None, f"{name}: {exc.problem}"
     return SavedRun(path=path, info=info), ""
 
 

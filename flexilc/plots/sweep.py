@@ -9,12 +9,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
+from flexilc.io.schema import COLLECTED_SUMMARY, JOBS, read_table
 from flexilc.plots.common import STYLE, save
 
 
 def render_sweep(jobs_file: Path, summary_file: Path, swept: list[str], out_dir: Path) -> list[str]:
     """``final_error_vs_<key>`` for each swept key and ``convergence_by_learner``; returns the file names."""
-    jobs, summary = pd.read_parquet(jobs_file), pd.read_parquet(summary_file)
+    jobs, summary = read_table(jobs_file, JOBS).to_pandas(), read_table(summary_file, COLLECTED_SUMMARY).to_pandas()
     files = []
     for key in swept:
         files += final_error_figure(jobs, key, out_dir)

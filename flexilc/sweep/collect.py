@@ -33,7 +33,8 @@ from flexilc.errors import ConfigError
 from flexilc.io.atomic import atomic_path
 from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
 from flexilc.io.runinfo import RUN_FILE, read_run_info
-from flexilc.io.runs import check_run
+from flexilc.io.runs import KINDS, check_run
+from flexilc.io.schema import read_table
 
 OUT_DIR = "collected"
 RUN_KEYS = ("learner", "scenario", "seed")
@@ -200,7 +201,7 @@ def _stream(jobs: list[Job], jobs_tab: pa.Table, name: str, out: Path) -> int:
         for i, job in enumerate(jobs):
             if not job.readable or not (job.path / name).exists():
                 continue
-            table = pq.read_table(job.path / name)
+            table = read_table(job.path / name, KINDS[name])
             table = table.cast(pa.schema([pa.field(f.name, pa.string()) if pa.types.is_dictionary(f.type) else f
                                           for f in table.schema]))
             for col in per_job:

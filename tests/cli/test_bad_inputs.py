@@ -70,7 +70,7 @@ def case_foreign_parquet(capsys, tmp_path):
     import pandas as pd
     run = saved_run(capsys, tmp_path)
     pd.DataFrame({"a": [1]}).to_parquet(run / "summary.parquet")
-    return ["figures", run], "lacks the columns"
+    return ["figures", run], "summary.parquet: column 'trial' is missing"
 
 
 def case_garbage_run_json(capsys, tmp_path):
