@@ -95,8 +95,28 @@ class History:
         """RMS over the trial per trial and joint, shape (K, n)."""
         return np.sqrt(np.mean(self.errors[:, SIGNALS.index(signal)] ** 2, axis=1))
 
-    def frame(self):
-        """The long error table as a pandas DataFrame, equal to what ``errors.parquet`` holds."""
-        from flexilc.io.parquet import errors_table
+    def long_columns(self) -> dict[str, np.ndarray]:
+        """The columns of ``errors.parquet`` without the run keys, one row per (trial, k, joint):
+        ``trial`` (1-based), ``k``, ``t`` (s), ``joint`` (1-based), ``e_q`` (rad), ``e_dq`` (rad/s),
+        ``e_ddq`` (rad/s²), ``v`` (N·m); each of shape (K·N·n,)."""
+        K, _, N, n = self.errors.shape
+        trial, k, joint = np.meshgrid(self.trial_numbers, np.arange(N), np.arange(1, n + 1), indexing="ij")
+        columns = {"trial": trial.ravel().astype(np.int32), "k": k.ravel().astype(np.int32),
+                   "t": np.broadcast_to(self.t[None, :, None], (K, N, n)).ravel(),
+                   "joint": joint.ravel().astype(np.int8)}
+        for i, name in enumerate(SIGNALS):
+            columns[name] = self.errors[:, i].ravel()
+        columns["v"] = self.v.ravel()
+        return columns
 
-        return errors_table(self, self.keys).to_pandas()
+    def frame(self):
+        """The long error table as a pandas DataFrame, equal to what ``errors.parquet`` holds:
+        :meth:`long_columns` and the run keys (``learner``, ``scenario`` categorical, ``seed``)."""
+        import pandas as pd
+
+        frame = pd.DataFrame(self.long_columns())
+        rows = len(frame)
+        for key in ("learner", "scenario"):
+            frame[key] = pd.Categorical.from_codes(np.zeros(rows, dtype=np.int8), categories=[str(self.keys[key])])
+        frame["seed"] = np.full(rows, int(self.keys["seed"]), dtype=np.int64)
+        return frame

@@ -58,16 +58,10 @@ def _with_keys(columns: dict, n_rows: int, keys: dict, kind: FileKind) -> pa.Tab
 
 
 def errors_table(history: History, keys: dict) -> pa.Table:
-    """The long error table of a history (see module docstring)."""
-    K, _, N, n = history.errors.shape
-    trial, k, joint = np.meshgrid(history.trial_numbers, np.arange(N), np.arange(1, n + 1), indexing="ij")
-    columns = {"trial": trial.ravel().astype(np.int32), "k": k.ravel().astype(np.int32),
-               "t": np.broadcast_to(history.t[None, :, None], (K, N, n)).ravel(),
-               "joint": joint.ravel().astype(np.int8)}
-    for i, name in enumerate(SIGNALS):
-        columns[name] = history.errors[:, i].ravel()
-    columns["v"] = history.v.ravel()
-    return _with_keys(columns, K * N * n, keys, ERRORS)
+    """The long error table of a history (see module docstring; its columns are
+    :meth:`History.long_columns <flexilc.history.History.long_columns>`)."""
+    columns = history.long_columns()
+    return _with_keys(columns, len(columns["trial"]), keys, ERRORS)
 
 
 def summary_columns(history: History) -> dict[str, np.ndarray]:
