@@ -126,8 +126,8 @@ def family_claims(family: str, runs: dict[tuple[str, str], SavedRun], pair: list
         verdict = (HOLDS if smaller and converging else
                    CONDITIONAL if smaller else FAILS)
         note = ("" if not converging else
-                "; both end at the same error: the fixed point of eq. 7 depends only on ΣA_i, ΣB_i and Q, "
-                "which the two orders share" if same else "")
+                "; both end at the same error: the fixed point of eq. 7 depends on ΣA_i and ΣB_i, not on how "
+                "the gains are split over the past trials" if same else "")
         claims.append(Claim(f"[{family}] 6.1 smaller tracking error with the third-order law",
                             f"max|e_q| (rad), {first}: {_at(f)}; {third}: {_at(t)}"
                             + ("" if converging else "; the error grows with the trials") + note, verdict))
