@@ -5,6 +5,28 @@ class ConfigError(ValueError):
     """A user-supplied value is invalid (exit status 2). The message names the value."""
 
 
+class OutputError(OSError):
+    """A file could not be written: a full disk, a file-size limit, a lost directory (exit status 2).
+
+    An :class:`OSError`, so a caller that handles those handles this one too.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file being written, by its final name (not the ``.partial`` one it was written under).
+    reason : str
+        The operating system's reason, e.g. ``No space left on device``.
+    """
+
+    def __init__(self, path, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"cannot write {path}: {reason}")
+
+    def __reduce__(self):  # pickled whole, so a sweep job's failed write crosses process boundaries
+        return type(self), (self.path, self.reason)
+
+
 class LearnerError(RuntimeError):
     """A learner could not compute the next input (e.g. its own model left the admissible set).
 

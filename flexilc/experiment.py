@@ -158,13 +158,14 @@ class Experiment:
                 for writer in writers:
                     writer.add(trial)
                 last = trial
-        except BaseException:
+            files = writers[0].close()
+            if rerun:
+                files.append(writers[1].close().name)
+        except BaseException:  # a failed write included: no writer leaves a partial file behind
             for writer in writers:
                 writer.abort()
             raise
-        files = writers[0].close()
         if rerun:
-            files.append(writers[1].close().name)
             info = {"rrd_footer": writers[1].footer, **info}
         record = dict(self.keys, **outcome.fields(), output_dir=str(out_dir), trials_requested=self.trials,
                       learner_order=self.learner.order, warnings=list(self.warnings),

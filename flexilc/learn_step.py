@@ -25,6 +25,7 @@ from flexilc.driver import measured_errors
 from flexilc.errors import ConfigError
 from flexilc.experiment import Experiment
 from flexilc.history import History
+from flexilc.io.atomic import atomic_path
 from flexilc.io.measured import MeasuredTrial, read_measured
 from flexilc.io.runinfo import RUN_FILE, read_run_info
 
@@ -74,11 +75,21 @@ def write_input(path: Path, v: np.ndarray, t: np.ndarray) -> None:
     suffix = path.suffix.lower()
     if suffix not in (".parquet", ".csv"):
         raise ConfigError(f"--out {path}: unknown format {suffix or '(no suffix)'}; use .parquet or .csv")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        frame.to_parquet(path, index=False) if suffix == ".parquet" else frame.to_csv(path, index=False, float_format="%.17g")
-    except OSError as exc:
-        raise ConfigError(f"--out {path}: cannot write ({exc.strerror})") from None
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:  # a failed write: OutputError naming the file
+        frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False, float_format="%.17g")
+
+
+def _write_record(out: Path, record: dict) -> None:
+    """The step's record beside ``out`` (``<out>.json``)."""
+    with atomic_path(out.with_suffix(".json")) as tmp:
+        tmp.write_text(json.dumps(record, indent=2) + "\n")
+
+
+def _save_arrays(path: Path, **arrays: np.ndarray) -> None:
+    """``np.savez`` of ``arrays`` to ``path``, written whole or not at all."""
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:  # a file object: np.savez would append .npz to the name
+        np.savez(f, **arrays)
 
 
 def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured_cfg: dict,
@@ -97,7 +108,7 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
             raise ConfigError(f"--data is required: {state} holds {K} trials, the next step needs the log of trial {K + 1}")
         write_input(out, np.zeros((grid.n_samples, n)), grid.t)
         record = {"next_trial": 1, "measured_trial": None, "learner": exp.keys["learner"], "out": str(out)}
-        out.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
+        _write_record(out, record)
         return record
     trial: MeasuredTrial = read_measured(data, grid, n, loop.q_bound, measured_cfg["derive"], measured_cfg["resample"])
     k = K + 1
@@ -114,8 +125,8 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
         raise ConfigError(f"the learner's next input is not finite after trial {k}; nothing written")
 
     (state / MEASURED_DIR).mkdir(parents=True, exist_ok=True)
-    np.savez(_trial_file(state, k), q=trial.q, dq=trial.dq, ddq=trial.ddq, v=trial.v, u=trial.u)
-    np.savez(state / STATE_FILE, v=np.stack(past_v), e=np.stack(past_e))
+    _save_arrays(_trial_file(state, k), q=trial.q, dq=trial.dq, ddq=trial.ddq, v=trial.v, u=trial.u)
+    _save_arrays(state / STATE_FILE, v=np.stack(past_v), e=np.stack(past_e))
     write_input(out, v_next, grid.t)
     history = _history(state, exp, k)
     hydra_dir = state / ".hydra"
@@ -127,5 +138,5 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
              n_joints=n, samples=grid.n_samples, dt=grid.dt, last_input=str(out))
     record = {"measured_trial": k, "next_trial": k + 1, "learner": exp.keys["learner"], "data": str(data),
               "derived": list(trial.derived), "out": str(out), "state": str(state), "summary": summary}
-    out.with_suffix(".json").write_text(json.dumps(record, indent=2) + "\n")
+    _write_record(out, record)
     return record

@@ -18,6 +18,7 @@ are cast to those schemas here, and :func:`read_errors` and :func:`read_summary`
 
 from __future__ import annotations
 
+from contextlib import suppress
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,7 @@ import pyarrow.parquet as pq
 
 from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
-from flexilc.io.atomic import AtomicFile, atomic_path
+from flexilc.io.atomic import AtomicFile, atomic_path, writing
 from flexilc.io.schema import ERRORS, SUMMARY, FileKind, read_table
 
 ERRORS_FILE = "errors.parquet"
@@ -90,7 +91,8 @@ class ParquetWriter:
     metadata per row group), and keeps its summary rows; ``close`` writes summary.parquet and
     renames both files into place (until then they are ``.<name>.partial``). ``histories``
     (:data:`HISTORIES`) says which trials errors.parquet keeps: ``last`` holds back one trial
-    until ``close``, ``summary`` writes no errors.parquet.
+    until ``close``, ``summary`` writes no errors.parquet. A failed write raises
+    :class:`~flexilc.errors.OutputError` naming the file; ``close`` then drops the partial files.
     """
 
     def __init__(self, out_dir: Path, keys: dict, empty: History, histories: str = "all"):
@@ -113,9 +115,10 @@ class ParquetWriter:
 
     def _flush(self) -> None:
         table = pa.concat_tables([errors_table(trial, self.keys) for trial in self._pending])
-        if self._writer is None:
-            self._writer = pq.ParquetWriter(self._errors.tmp, table.schema, compression="zstd")
-        self._writer.write_table(table)
+        with writing(self._errors.path):
+            if self._writer is None:
+                self._writer = pq.ParquetWriter(self._errors.tmp, table.schema, compression="zstd")
+            self._writer.write_table(table)
         self._pending.clear()
 
     def close(self) -> list[str]:
@@ -123,21 +126,27 @@ class ParquetWriter:
         if not self._summaries:  # no finished trial: empty tables with the full schema
             self.add(self.empty)
         files = [SUMMARY_FILE]
-        if self._errors is not None:
-            if self._pending:
-                self._flush()
-            self._writer.close()
-            self._errors.commit()
-            files.insert(0, ERRORS_FILE)
-        columns = {c: np.concatenate([rows[c] for rows in self._summaries]) for c in self._summaries[0]}
-        with atomic_path(self.out_dir / SUMMARY_FILE) as tmp:
-            pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys, SUMMARY), tmp, compression="zstd")
+        try:
+            if self._errors is not None:
+                if self._pending:
+                    self._flush()
+                with writing(self._errors.path):
+                    self._writer.close()  # writes the footer
+                self._errors.commit()
+                files.insert(0, ERRORS_FILE)
+            columns = {c: np.concatenate([rows[c] for rows in self._summaries]) for c in self._summaries[0]}
+            with atomic_path(self.out_dir / SUMMARY_FILE) as tmp:
+                pq.write_table(_with_keys(columns, len(columns["trial"]), self.keys, SUMMARY), tmp, compression="zstd")
+        except BaseException:
+            self.abort()
+            raise
         return files
 
     def abort(self) -> None:
-        """Drop what was written (an error mid-run)."""
+        """Drop what was written (an error mid-run, a failed write)."""
         if self._writer is not None:
-            self._writer.close()
+            with suppress(OSError):  # closing writes a footer, which a full disk refuses again; the file goes anyway
+                self._writer.close()
         if self._errors is not None:
             self._errors.discard()
 
