@@ -15,9 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from flexilc.errors import ConfigError
+from flexilc.jit import njit_cached
 
 
 @dataclass(frozen=True)
@@ -78,14 +78,14 @@ class CosineReference:
         return out[0], out[1], out[2]
 
 
-@njit(cache=True)
+@njit_cached()
 def _sample(p, t, out):
     """:func:`evaluate` at every time of ``t`` (shape (N,)) into ``out`` (shape (3, N, n))."""
     for j in range(t.shape[0]):
         evaluate(p, t[j], out[0, j], out[1, j], out[2, j])
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit_cached(inline="always", error_model="numpy")
 def evaluate(p, t, qd, dqd, ddqd):
     """Write q_d(t), dq_d(t), ddq_d(t) into ``qd``, ``dqd``, ``ddqd`` (each shape (n,))."""
     n = qd.shape[0]

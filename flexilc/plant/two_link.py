@@ -20,16 +20,16 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
-from numba import njit
 
 from flexilc.errors import ConfigError
+from flexilc.jit import njit_cached
 
 #: Offsets of the per-joint blocks in the packed kernel vector
 #: (m1, m2, L1, L2, g, J1, J2, K1, K2, F1_1, F1_2, Fm_1, Fm_2), see :meth:`TwoLinkElastic.kernel_params`.
 P_J, P_K, P_F1, P_FM = 5, 7, 9, 11
 
 
-@njit(cache=True, inline="always", error_model="numpy")
+@njit_cached(inline="always", error_model="numpy")
 def accel(p, x, u, ddq, ddth):
     """Link and rotor accelerations of eq. 25 for one state, compiled.
 

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from flexilc.errors import ConfigError
+from flexilc.jit import njit_cached
 from flexilc.reference import evaluate as reference_at
 from flexilc.sim.kernel_cache import cached_njit, source_stamp
 
@@ -271,7 +272,7 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
     return Kernels(rk4_trial=rk4_trial, rk4_step_jacobians=rk4_step_jacobians, accel_jacobians=accel_jacobians)
 
 
-@njit(cache=True)
+@njit_cached()
 def ltv_forward(Phi, Gam, dv, out):
     """δx_{j+1} = Φ_j δx_j + Γ_j dv_j from δx_0 = 0; fills ``out`` (N, nx)."""
     N, nx = out.shape
@@ -287,7 +288,7 @@ def ltv_forward(Phi, Gam, dv, out):
             out[j + 1, a] = s
 
 
-@njit(cache=True)
+@njit_cached()
 def ltv_adjoint(Phi, Gam, Cj, w, out):
     """Adjoint of y_j = C_j δx_j (δx from :func:`ltv_forward`): out_i = Γ_iᵀ λ_{i+1},
     λ_j = C_jᵀ w_j + Φ_jᵀ λ_{j+1}; ``Cj`` (N, m, nx), ``w`` (N, m), ``out`` (N, n)."""

@@ -3,8 +3,10 @@
 Numba's own ``cache=True`` cannot serve a kernel made by a factory: it keys a closure by a
 pickle of its closed-over values, which differs in every process, so each start recompiles
 (about 2 s) and adds files. :func:`cached_njit` keys the cache by the plant instead: one index
-file per plant (``<kernel>-<plant>.nbi`` beside numba's usual files) and, in the key, the stamp
-of the plant's source file, so editing the plant recompiles it.
+file per plant (``<kernel>-<plant>.nbi`` beside numba's usual files, or under ``NUMBA_CACHE_DIR``)
+and, in the key, the stamp of the plant's source file, so editing the plant recompiles it. A damaged
+or foreign cache file is one warning line and a recompile that rewrites it
+(:class:`flexilc.jit.HealingCache`).
 """
 
 from __future__ import annotations
@@ -14,7 +16,9 @@ import inspect
 import os
 
 from numba import njit
-from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.caching import IndexDataCacheFile
+
+from flexilc.jit import HealingCache
 
 
 def source_stamp(func) -> str:
@@ -24,7 +28,7 @@ def source_stamp(func) -> str:
     return f"{path}:{st.st_mtime_ns}:{st.st_size}"
 
 
-class _PlantCache(FunctionCache):
+class _PlantCache(HealingCache):
     def __init__(self, py_func, plant_key: str, plant_stamp: str):
         self._plant = f"{plant_key}|{plant_stamp}".encode()
         super().__init__(py_func)
