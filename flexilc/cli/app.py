@@ -19,25 +19,30 @@ from omegaconf.errors import OmegaConfBaseException
 from flexilc.cli.hydra_entry import EXIT_DIVERGED, EXIT_USAGE, one_line, run_hydra
 from flexilc.errors import ConfigError, DivergenceError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode="markdown",  # rewraps help paragraphs
                   help="Iterative learning control experiments on elastic-joint robot arms.")
 
 HYDRA_ARGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
 
 
 @app.command(context_settings=HYDRA_ARGS)
-def run(ctx: typer.Context) -> None:
-    """Run one experiment, or a sweep with -m. Arguments are Hydra overrides,
-    e.g. `flexilc run scenario=disturbance learner=third_order` (`flexilc run --help` for Hydra's help)."""
-    from flexilc.cli.run_job import refuse_used_run_dir, run_task
+def run(ctx: typer.Context, quiet: bool = typer.Option(False, "--quiet", help="One closing line.")) -> None:
+    """Run one experiment, or a sweep with -m; the arguments are Hydra overrides (key=value), and
+    `flexilc run --help` lists them.
+
+    E.g. `flexilc run scenario=disturbance learner=third_order`. A run ends with up to four lines:
+    max|e_q| from trial 1 to the last, whether it fell or grew, and the commands that look at the
+    run; `--quiet` prints one line."""
+    from flexilc.cli.run_job import RunTask, refuse_used_run_dir
     refuse_used_run_dir(list(ctx.args))
-    run_hydra(run_task, list(ctx.args))
+    run_hydra(RunTask(quiet=quiet), list(ctx.args))
 
 
 @app.command(context_settings=HYDRA_ARGS)
 def analyze(ctx: typer.Context) -> None:
-    """Will this learner converge on this plant, and why: eq. 8, the lifted trial map, the
-    frequency map and a verdict. Takes the same overrides as `run`; writes analysis.json."""
+    """Will this learner converge on this plant, and why; takes the same overrides as `run`.
+
+    Eq. 8, the lifted trial map, the frequency map and a verdict, written to analysis.json."""
     from flexilc.cli.analyze_job import analyze_task
     run_hydra(analyze_task, list(ctx.args), config_name="analyze")
 
@@ -47,9 +52,11 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
           sweep: bool = typer.Option(False, "--sweep", help="Time a 4 x SEEDS-job sweep instead (basic, then joblib)."),
           seeds: int = typer.Option(32, min=1, help="Seeds per learner of --sweep (128 jobs by default)."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
-    """Print one JSON object: median ms per default trial (`trial_ms`), next to a C twin, and the
-    trial time of the n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`). With --sweep:
-    a sweep's wall time with the basic and the joblib launcher, per job, and the kernel compile cost."""
+    """Time the simulation and print one JSON object (with --sweep: time a sweep).
+
+    The median ms per default trial (`trial_ms`), next to a C twin, and the trial time of the
+    n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`). With --sweep: a sweep's wall
+    time with the basic and the joblib launcher, per job, and the kernel compile cost."""
     if sweep:
         from flexilc.bench_sweep import sweep_bench
         print(json.dumps(sweep_bench(seeds)))
@@ -83,8 +90,10 @@ def collect_cmd(sweep: Path = typer.Argument(..., help="A sweep directory (flexi
                 histories: bool = typer.Option(False, "--histories", help="Also merge the jobs' errors.parquet."),
                 out: Path = typer.Option(None, help="Where to write (default: SWEEP/collected)."),
                 figures: bool = typer.Option(True, "--figures/--no-figures", help="Render the sweep figures.")) -> None:
-    """Merge every job of a sweep into one Parquet dataset (jobs, per-trial summaries, on request the
-    histories) with the swept overrides as columns, and render the sweep figures."""
+    """Merge every job of a sweep into one Parquet dataset and render the sweep figures.
+
+    The dataset holds the jobs, the per-trial summaries and, on request, the histories, with the
+    swept overrides as columns."""
     from flexilc.sweep.collect import collect, incomplete_line, status_counts
     result = collect(sweep, histories=histories, out_dir=out, figures=figures)
     for job in result.jobs:
@@ -126,8 +135,9 @@ def tune_cmd(study: str = typer.Argument(..., help="A study in conf/tune, e.g. p
 def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outputs/reproduce/<date_time>)."),
                   overrides: list[str] = typer.Argument(
                       None, help="Extra overrides for every run, e.g. output.rerun=false")) -> None:
-    """Rerun the paper's section 6 (every sec6_* preset), write figures and report.md with a
-    verdict on each claim."""
+    """Rerun the paper's section 6 and write figures and report.md with a verdict on each claim.
+
+    Every sec6_* preset of experiments/ is run as one sweep."""
     from flexilc.cli.reproduce import reproduce
     out_dir = out or Path("outputs") / "reproduce" / time.strftime("%Y-%m-%d_%H-%M-%S")
     path, claims, wall = reproduce(out_dir, list(overrides or []))

@@ -7,15 +7,20 @@ User mistakes become one line on stderr and exit status 2; a diverged trial, exi
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import difflib
+import io
 import os
 import re
+import shutil
 import sys
+import textwrap
 import typing
 from collections.abc import Callable
 
 import hydra
+from hydra._internal.utils import get_args_parser
 from hydra.errors import HydraException
 from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
@@ -29,15 +34,36 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
+#: Hydra's and OmegaConf's wording -> flexilc's: the advice to add a missing key with ``+`` (the schema
+#: refuses it: a second failure) and OmegaConf's node details go; a key the schema lacks is "unknown".
+_REWORDED = [
+    (re.compile(r"Could not override '([^']+)'\.?(?: To append to your config use \+\S+?)?:? Key '[^']+' not in '[^']+'"),
+     r"unknown config key \1"),
+    (re.compile(r"\.? To append to your config use \+\S+?(?::|$)"), ":"),
+    (re.compile(r" full_key: \S+(?: reference_type=\S+)?(?: object_type=\S+)?"), ""),
+]
+_MISSING_OPTION = re.compile(r"Could not find '([^']+)/([^'/]+)' Available options in '[^']+':((?: \S+)*)")
+
+
 def one_line(exc: BaseException) -> str:
-    """An exception message folded to one line, Hydra's search-path listing dropped, and for a
-    misspelt key the closest valid one ("did you mean `learner`?")."""
+    """An exception message folded to one line, Hydra's search-path listing and advice dropped, and for
+    a misspelt key or option the closest valid one ("did you mean `learner`?", "did you mean
+    `learner=third_order`?")."""
     text = str(exc)
     cause = exc.__cause__
     if cause is not None and str(cause) and str(cause) not in text:
         text = f"{text}: {cause}"
     text = " ".join(text.split("Config search path:")[0].split())
-    match = re.search(r"Could not override '([^']+)'|unknown config key (\S+)|Could not find '([^'/]+)/", text)
+    for pattern, replacement in _REWORDED:
+        text = pattern.sub(replacement, text)
+    option = _MISSING_OPTION.search(text)
+    if option:
+        group, name, options = option.group(1), option.group(2), option.group(3).split()
+        close = difflib.get_close_matches(name, options, n=1, cutoff=0.6)
+        hint = f"did you mean `{group}={close[0]}`?" if close else f"its options: {', '.join(options)}"
+        where = text[:option.start()].removeprefix(f"In '{CONFIG_NAME}': ")
+        return f"{where}{group} has no option {name!r} ({hint})"
+    match = re.search(r"unknown config key (\S+)|Could not override '([^']+)'", text)
     if match:
         key = next(g for g in match.groups() if g)
         close = difflib.get_close_matches(key, known_keys(), n=1, cutoff=0.6)
@@ -73,6 +99,35 @@ class _DropLine:
         return getattr(self._stream, name)
 
 
+def refuse_unknown_options(args: list[str]) -> None:
+    """Refuse an option Hydra does not know (``--trials 10``) with the override it most likely meant
+    (``trials=10``), instead of argparse's usage text."""
+    _, unknown = get_args_parser().parse_known_args(args)
+    option = next((a for a in unknown if a.startswith("-")), None)
+    if option is None:
+        return
+    key, _, value = option.lstrip("-").replace("-", "_").partition("=")
+    after = args[args.index(option) + 1:]
+    if not value and after and "=" not in after[0] and not after[0].startswith("-"):
+        value = after[0]
+    close = difflib.get_close_matches(key, known_keys(), n=1, cutoff=0.6)
+    if close:
+        raise ConfigError(f"{option} is not an option: overrides are key=value, write {close[0]}={value or '…'}")
+    raise ConfigError(f"{option} is not an option: overrides are key=value; the options are listed by `flexilc run --help`")
+
+
+class _Wrapped(io.StringIO):
+    """Hydra's help text, its long lines (the list of every experiment preset) wrapped at the terminal's
+    width (``COLUMNS``) when it is printed, each continuation indented under the first value."""
+
+    def print_to(self, stream) -> None:
+        width = max(40, shutil.get_terminal_size().columns - 1)
+        for line in self.getvalue().splitlines():
+            lead = re.match(r"\s*(?:[\w./,-]+ ?: )?", line).end()
+            stream.write(textwrap.fill(line, width, subsequent_indent=" " * lead, break_on_hyphens=False,
+                                       break_long_words=False) + "\n" if len(line) > width else line + "\n")
+
+
 def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name: str = CONFIG_NAME,
               prog: str = "flexilc") -> None:
     """Call ``task`` through ``@hydra.main`` with ``args`` as Hydra's command line and
@@ -81,6 +136,20 @@ def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name
     if len(modes) > 1:
         raise ConfigError(f"{' and '.join(modes)} do not go together: Hydra takes one of --run, --multirun, --cfg, --info "
                           "(`--cfg job` shows a single run's config)")
+    refuse_unknown_options(args)
+    if {"-h", "--help", "--hydra-help"} & set(args):
+        help_text = _Wrapped()
+        try:
+            with contextlib.redirect_stdout(help_text):
+                _call_hydra(task, args, config_name, prog)
+        finally:  # Hydra may end with SystemExit after printing it
+            help_text.print_to(sys.stdout)
+        return
+    _call_hydra(task, args, config_name, prog)
+
+
+def _call_hydra(task: Callable[[DictConfig], object], args: list[str], config_name: str, prog: str) -> None:
+    """:func:`run_hydra` once its arguments are checked: the call, and the exit status of each failure."""
     register()
     main = hydra.main(version_base="1.3", config_path=CONFIG_DIR, config_name=config_name)(task)
     argv, stderr, full_error = sys.argv, sys.stderr, os.environ.get("HYDRA_FULL_ERROR")

@@ -10,10 +10,15 @@ from tqdm import tqdm
 from flexilc.errors import ConfigError
 
 
-def progress(total: int, desc: str, mode: str = "auto", unit: str = "trial") -> tqdm:
-    """A tqdm bar on stderr; ``mode`` is ``auto`` (only on a terminal), ``always`` or ``never``."""
+def check_mode(mode: str) -> None:
+    """Refuse an ``output.progress`` that is not ``auto``, ``always`` or ``never`` (ConfigError)."""
     if mode not in ("auto", "always", "never"):
         raise ConfigError(f"output.progress must be auto, always or never, got {mode!r}")
+
+
+def progress(total: int, desc: str, mode: str = "auto", unit: str = "trial") -> tqdm:
+    """A tqdm bar on stderr; ``mode`` is ``auto`` (only on a terminal), ``always`` or ``never``."""
+    check_mode(mode)
     disable = mode == "never" or (mode == "auto" and not sys.stderr.isatty())
     return tqdm(total=total, desc=desc, unit=unit, disable=disable, leave=False, file=sys.stderr)
 

@@ -5,14 +5,16 @@ from __future__ import annotations
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from flexilc.cli.progress import progress
+from flexilc.cli.progress import check_mode, progress
 from flexilc.cli.signals import StopRequest
 from flexilc.errors import ConfigError, DivergenceError, Interrupted
 from flexilc.io.runinfo import RUN_FILE, read_run_info, write_run_info
@@ -63,6 +65,18 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ru
     return outcome, info
 
 
+def check_job(cfg: DictConfig, plants: dict) -> None:
+    """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
+    check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`,
+    the plant kept in ``plants``) and the outputs' (``output.histories``, ``output.progress``)."""
+    from flexilc.config.build import check_run
+    from flexilc.io.parquet import check_histories
+
+    check_run(cfg, plants)
+    check_histories(cfg.output.histories)
+    check_mode(cfg.output.progress)
+
+
 def refuse_used_run_dir(args: list[str]) -> None:
     """Refuse ``hydra.run.dir=DIR`` when DIR holds another run, before Hydra writes its snapshot there."""
     if {"-m", "--multirun"} & set(args):
@@ -73,16 +87,72 @@ def refuse_used_run_dir(args: list[str]) -> None:
             raise ConfigError(f"hydra.run.dir={value} holds another run's results ({RUN_FILE}); choose another directory")
 
 
-def run_task(cfg: DictConfig) -> dict:
-    """Hydra task function of ``flexilc run``."""
-    hydra = HydraConfig.get()
-    out_dir = Path(hydra.runtime.output_dir)
-    outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)})
-    if outcome.status == "diverged":
-        raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,
-                              f"{outcome.diverged_reason}; {outcome.trials_completed} finished trials kept in {out_dir}")
-    K = outcome.trials_completed
-    m = np.array(info["max_abs_e_q_last"])
-    print(f"flexilc: {info['learner']}/{info['scenario']}: {K} trials complete, "
-          f"max|e_q| at trial {K} = {np.array2string(m, precision=4)} rad -> {out_dir}")
-    return info
+#: Learners that converge on the paper's arm with the shipped settings (README tables), suggested when
+#: the error grew; the first that is not the run's own.
+CONVERGENT = ("pd_q_first", "norm_optimal")
+#: The README section that explains why the paper's laws make the error grow on this arm.
+WHY_SECTION = "Will it converge? `flexilc analyze`"
+
+
+def closing_lines(info: dict, first: np.ndarray, out_dir: Path, rerun: bool) -> list[str]:
+    """What ``flexilc run`` prints when a run is complete (at most four lines): where it went; max|e_q|
+    per joint from trial 1 to the last (rad) with their ratio, and whether it fell or grew; for a grown
+    error, why and a learner that converges; the commands that look at the run.
+
+    ``first`` is trial 1's max|e_q| per joint (rad, shape (n,)); ``rerun``: whether run.rrd was written.
+    """
+    K, last = info["trials_completed"], np.asarray(info["max_abs_e_q_last"])
+    lines = [f"flexilc: {info['learner']}/{info['scenario']}: {K} trial{'s' * (K > 1)} complete -> {out_dir}"]
+    if K == 1:
+        lines.append(f"  max|e_q| at trial 1: {', '.join(f'joint {j} {m:.4g} rad' for j, m in enumerate(last, 1))}")
+    else:
+        ratio = last / first
+        per_joint = ", ".join(f"joint {j} {a:.4g} -> {b:.4g} rad (×{r:.3g})"
+                              for j, (a, b, r) in enumerate(zip(first, last, ratio, strict=True), 1))
+        grew = [j for j, r in enumerate(ratio, 1) if r > 1]
+        if not grew:
+            verdict = "the error fell"
+        elif len(grew) == len(ratio):
+            verdict = "the error grew"
+        else:
+            verdict = f"the error grew on joint {', '.join(map(str, grew))} and fell on the others"
+        lines.append(f"  max|e_q| from trial 1 to {K}: {per_joint}: {verdict}")
+        if grew:
+            other = next(name for name in CONVERGENT if name != info["learner"])
+            lines.append(f"  the paper's laws make the error grow on this arm: README, section \"{WHY_SECTION}\"; "
+                         f"learner={other} converges")
+    looks = [f"flexilc figures {out_dir}", *([f"flexilc view {out_dir}"] if rerun else [])]
+    lines.append(f"  look at it: {', '.join(looks)}")
+    return lines
+
+
+@dataclass(frozen=True)
+class RunTask:
+    """Hydra task function of ``flexilc run``: ``quiet`` keeps the closing account of a single run to one
+    line (a sweep's jobs print one line each anyway). A picklable object, so launchers can ship it."""
+
+    quiet: bool = False
+
+    def __call__(self, cfg: DictConfig) -> dict:
+        from flexilc.io.parquet import read_summary
+
+        hydra = HydraConfig.get()
+        out_dir = Path(hydra.runtime.output_dir)
+        outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)})
+        if outcome.status == "diverged":
+            raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,
+                                  f"{outcome.diverged_reason}; {outcome.trials_completed} finished trials kept in {out_dir}")
+        K = outcome.trials_completed
+        if self.quiet or hydra.mode == RunMode.MULTIRUN:
+            m = np.array(info["max_abs_e_q_last"])
+            print(f"flexilc: {info['learner']}/{info['scenario']}: {K} trials complete, "
+                  f"max|e_q| at trial {K} = {np.array2string(m, precision=4)} rad -> {out_dir}")
+            return info
+        summary = read_summary(out_dir)
+        first = summary[summary.trial == 1].sort_values("joint").max_abs_e_q.to_numpy()
+        print("\n".join(closing_lines(info, first, out_dir, rerun=bool(cfg.output.rerun))))
+        return info
+
+
+#: The task function with the default closing account (``flexilc reproduce`` runs it as a sweep).
+run_task = RunTask()

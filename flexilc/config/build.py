@@ -16,7 +16,8 @@ import typing
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from flexilc.config.schema import Config
+from flexilc.angles import check_radians
+from flexilc.config.schema import Config, LearnerConfig
 from flexilc.errors import ConfigError
 from flexilc.experiment import Experiment
 from flexilc.feedback import LinearFeedback, link_pd, motor_pd
@@ -134,14 +135,41 @@ def _from_target(c, model: ClosedLoop) -> Learner:
     return learner
 
 
-def build_learner(cfg, model: ClosedLoop) -> Learner:
-    """The learner of ``cfg`` (the learner group), with ``model`` its nominal closed loop."""
+class _ReadKeys(dict):
+    """A learner config that records the keys its builder reads."""
+
+    def __init__(self, values: dict):
+        super().__init__(values)
+        self.read: set[str] = set()
+
+    def __getitem__(self, key):
+        self.read.add(key)
+        return super().__getitem__(key)
+
+    def get(self, key, default=None):
+        self.read.add(key)
+        return super().get(key, default)
+
+
+def build_learner(cfg, model: ClosedLoop) -> tuple[Learner, str | None]:
+    """The learner of ``cfg`` (the learner group), with ``model`` its nominal closed loop, and a warning
+    naming the keys a built-in ``kind`` ignores (set away from the schema's defaults, never read by its
+    builder, e.g. ``learner.B`` for ``kind: norm_optimal``), or None. A ``_target_`` class reads
+    ``params`` only, as documented, whatever learner group it is named on top of: no warning."""
     c = _plain(cfg)
     if c.get("_target_"):
-        return _from_target(c, model)
+        return _from_target(c, model), None
     if c["kind"] not in LEARNERS:
         raise ConfigError(f"learner.kind: unknown kind {c['kind']!r} (known: {', '.join(LEARNERS)})")
-    return LEARNERS[c["kind"]](c, model)
+    reads = _ReadKeys(c)
+    learner = LEARNERS[c["kind"]](reads, model)
+    defaults = dataclasses.asdict(LearnerConfig())
+    ignored = [k for k, v in c.items() if k not in reads.read and k not in ("name", "kind") and v != defaults[k]]
+    if not ignored:
+        return learner, None
+    read = ", ".join(k for k in c if k in reads.read)
+    return learner, (f"learner.kind={c['kind']} ignores {', '.join(f'learner.{k}' for k in ignored)} "
+                     f"(it reads {read})")
 
 
 def build_scenario(cfg, n: int) -> Scenario:
@@ -185,21 +213,39 @@ def run_keys(cfg) -> dict:
     return {"learner": str(cfg.learner.name), "scenario": str(cfg.scenario.name), "seed": int(cfg.seed)}
 
 
-def build_run(cfg) -> Experiment:
-    """Build and check everything in a composed run config."""
+def _checked_grid(cfg) -> TimeGrid:
+    """The checks that need no plant (keys, trials, seed, the size of one trial), then the time grid."""
     check_keys(cfg)
     if cfg.trials < 1:
         raise ConfigError(f"trials must be ≥ 1, got {cfg.trials}")
     if cfg.seed < 0:
         raise ConfigError(f"seed must be ≥ 0 (a NumPy seed), got {cfg.seed}")
-    budget = budget_bytes(cfg.sim.memory_budget_gb)
     if cfg.sim.dt > 0 and cfg.sim.T > 0:  # before the grid allocates its N samples
-        check_memory(cfg.sim.T / cfg.sim.dt * 8 * 16, budget,
+        check_memory(cfg.sim.T / cfg.sim.dt * 8 * 16, budget_bytes(cfg.sim.memory_budget_gb),
                      f"one trial at sim.dt = {cfg.sim.dt:g} s over sim.T = {cfg.sim.T:g} s", "raise sim.dt or shorten sim.T")
-    grid = TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
-    plant = build_plant(cfg.plant)
+    return TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
+
+
+def check_step(loop: ClosedLoop) -> None:
+    """Refuse a ``sim.dt`` at which RK4 turns a decaying mode of ``loop`` into a growing one (the
+    run would "diverge" in trial 1 on a stable loop), with the limit and, for a step given in ms,
+    the value in seconds."""
+    from flexilc.analysis.rk4_limit import loop_step_limit
+
+    dt = loop.grid.dt
+    limit, fastest = loop_step_limit(loop)
+    if dt > limit:
+        meant = f"; sim.dt is in seconds: did you mean {dt / 1000:g}?" if dt / 1000 <= limit else ""
+        raise ConfigError(f"sim.dt = {dt:g} s is beyond the RK4 stability limit of this closed loop, {limit:.3g} s "
+                          f"(its fastest mode is {fastest:.4g} rad/s){meant}")
+
+
+def _parts(cfg, grid: TimeGrid, plant, feedforward: bool) -> dict:
+    """Check every value that needs the plant and build the run's parts on ``plant``: the nominal and
+    true closed loops, the learner, the scenario and the warnings (``feedforward=False`` leaves out
+    the gravity feed-forward, which only running needs)."""
     n = plant.n_joints
-    check_memory(run_estimate(STREAMED_TRIALS, grid.n_samples, n), budget,
+    check_memory(run_estimate(STREAMED_TRIALS, grid.n_samples, n), budget_bytes(cfg.sim.memory_budget_gb),
                  f"a run streaming trials of {grid.n_samples} samples × {n} joints", "raise sim.dt or shorten sim.T")
     if len(cfg.scenario.delta) not in (1, n):
         raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
@@ -209,19 +255,42 @@ def build_run(cfg) -> Experiment:
         raise ConfigError(f"the plant has {n} joints but reference.q0 has {reference.n_joints} entries "
                           "(set reference.q0 and reference.q_final, or use an experiment preset for this arm)")
     scenario = build_scenario(cfg.scenario, n)
-    feedforward = None
-    if cfg.feedback.gravity_compensation:  # the controller's model of gravity: the nominal plant's
-        qd = reference.sample(grid.t)[0]
-        feedforward = np.stack([plant.gravity(q) for q in qd])
-    nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound, feedforward=feedforward)
+    gravity = None
+    if feedforward and cfg.feedback.gravity_compensation:  # the controller's model of gravity: the nominal plant's
+        gravity = np.stack([plant.gravity(q) for q in reference.sample(grid.t)[0]])
+    nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound, feedforward=gravity)
     loop = ClosedLoop(plant.scaled(scenario.plant_factors), feedback, reference, grid, q_bound=cfg.sim.q_bound,
-                      feedforward=feedforward)
-    learner = build_learner(cfg.learner, nominal)
-    notes = []
+                      feedforward=gravity)
+    for key in ("q0", "q_final"):  # after ClosedLoop has checked sim.q_bound itself
+        check_radians(getattr(reference, key), cfg.sim.q_bound, f"reference.{key}")
+    check_radians(reference.sample(grid.t)[0], cfg.sim.q_bound, "reference.amplitude: q_d(t)")
+    check_step(loop)
+    learner, ignored = build_learner(cfg.learner, nominal)
+    notes = [ignored] if ignored else []
     residual = getattr(learner, "eq9_residual", np.zeros(1))
     if np.any(np.abs(residual) > 1e-9):
         notes.append(f"learner {cfg.learner.name!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
                      "(the law then has no integral action on the input)")
-    return Experiment(nominal=nominal, loop=loop, learner=learner, scenario=scenario, trials=int(cfg.trials),
-                      seed=int(cfg.seed), keys=run_keys(cfg), warnings=tuple(notes), config=cfg,
+    return {"nominal": nominal, "loop": loop, "learner": learner, "scenario": scenario, "warnings": tuple(notes)}
+
+
+def build_run(cfg) -> Experiment:
+    """Build and check everything in a composed run config."""
+    grid = _checked_grid(cfg)
+    parts = _parts(cfg, grid, build_plant(cfg.plant), feedforward=True)
+    return Experiment(**parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,
                       memory_budget_gb=cfg.sim.memory_budget_gb)
+
+
+def check_run(cfg, plants: dict) -> None:
+    """Every check of :func:`build_run`, cheaply, for the jobs of a sweep before the first one starts.
+
+    The plant is built once per distinct plant config and kept in ``plants`` (the caller's, one
+    per sweep; a URDF arm takes about a second to load), and the gravity feed-forward, which no
+    check needs, is left out. Raises ConfigError as :func:`build_run` would.
+    """
+    grid = _checked_grid(cfg)
+    key = repr(_plain(cfg.plant))
+    if key not in plants:
+        plants[key] = build_plant(cfg.plant)
+    _parts(cfg, grid, plants[key], feedforward=False)

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from flexilc.errors import ConfigError
+from flexilc.jit import njit_cached
 
 #: Kernel vector layout: n, gravity (3), then per joint ROT (9, row-major), POS (3), AXIS (3),
 #: MASS (1), COM (3), INERTIA (9); then J, K, F1, Fm (n each). See :meth:`ElasticChain.kernel_params`.
@@ -31,7 +32,7 @@ HEAD, PER_JOINT = 4, 28
 ROT, POS, AXIS, MASS, COM, INERTIA = 0, 9, 12, 15, 16, 19
 
 
-@njit(cache=True, error_model="numpy")
+@njit_cached(error_model="numpy")
 def _kinematics(p, q, R, o, z, r, Iw, Rj, Rq):
     """World pose of every joint frame for link angles q (rad, shape (n,)).
 
@@ -86,7 +87,7 @@ def _cross(a, b, out):
     out[2] = a[0] * b[1] - a[1] * b[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_cached(error_model="numpy")
 def rnea(p, o, z, r, Iw, dq, ddq, gravity_on, tau, F, N, work):
     """Joint torques τ = M(q) ddq + c(q, dq) + g(q) (gravity only if ``gravity_on``), N·m, into ``tau``.
 
@@ -148,7 +149,7 @@ def workspace_size(n: int) -> int:
     return n * (9 + 9 + 3 * 5) + 3 * n + 8 * 3 + 18
 
 
-@njit(cache=True, error_model="numpy")
+@njit_cached(error_model="numpy")
 def rigid_terms(p, q, dq, M, b, ws):
     """M(q) (n, n), kg·m², and b = c(q, dq) + g(q) (n,), N·m, written into ``M`` and ``b``;
     ``ws`` is a flat work array of :func:`workspace_size` (n) entries (one allocation per call site)."""
@@ -171,7 +172,7 @@ def rigid_terms(p, q, dq, M, b, ws):
             M[i, j] = col[i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit_cached(error_model="numpy")
 def accel(p, x, u, ddq, ddth):
     """Link and rotor accelerations of the elastic chain for one state (same contract as
     :func:`flexilc.plant.two_link.accel`): x (4n,), u (n,) N·m, outputs ddq and ddth (n,) rad/s²."""
@@ -207,12 +208,14 @@ def accel(p, x, u, ddq, ddth):
         ddq[i] = s / M[i, i]
 
 
-def _per_joint(name: str, value, n: int, positive: bool) -> tuple:
+def _per_joint(name: str, value, n: int, positive: bool, size: str = "") -> tuple:
+    """``value`` as n numbers (one number is for every joint); ``size`` says where n comes from."""
     arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
     if arr.size == 1:
         arr = np.full(n, arr[0])
     if arr.size != n:
-        raise ConfigError(f"plant.{name} must be one number or {n} numbers (one per joint), got {list(arr)}")
+        raise ConfigError(f"plant.{name} has {arr.size} entries but {size or f'the arm has {n} joints'}: give one number "
+                          f"or {n} (one per joint), got {arr.tolist()}")
     for i, v in enumerate(arr):
         if not np.isfinite(v) or (v <= 0 if positive else v < 0):
             kind = "a positive" if positive else "a non-negative"

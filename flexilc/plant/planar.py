@@ -37,9 +37,10 @@ def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, 
         raise ConfigError(f"plant.n must be an integer ≥ 1, got {n}")
     if not (np.isfinite(g) and g >= 0):
         raise ConfigError(f"plant.g must be a non-negative number, got {g}")
-    m, L = np.array(_per_joint("m", m, n, True)), np.array(_per_joint("L", L, n, True))
-    lc = L if lc is None else np.array(_per_joint("lc", lc, n, False))
-    I = np.array(_per_joint("I", I, n, False))  # noqa: E741
+    size = f"plant.n = {n}"
+    m, L = np.array(_per_joint("m", m, n, True, size)), np.array(_per_joint("L", L, n, True, size))
+    lc = L if lc is None else np.array(_per_joint("lc", lc, n, False, size))
+    I = np.array(_per_joint("I", I, n, False, size))  # noqa: E741
     translation = np.zeros((n, 3))
     translation[1:, 0] = L[:-1]
     com = np.zeros((n, 3))

@@ -4,10 +4,14 @@ Hydra's basic sweeper composes every job's config in the launching process befor
 any (``validate_batch_is_legal``), then the launcher composes each again where the job runs. At
 about 80 ms a composition that is 10 s of serial work for 128 jobs, before the first job starts,
 whatever the launcher. This sweeper composes one job per distinct set of config-group choices
-(``learner=…``, ``scenario=…``, additions and deletions) and applies each distinct plain value
-override (``seed=3``, ``learner.B=[0.4]``) to that composed config, which checks its key and type
-against the schema as composition does. A sweep with a bad key, group option or value still
-fails before any job runs, with Hydra's message. Launching is Hydra's launcher's, unchanged.
+(``learner=…``, ``scenario=…``, additions and deletions) and applies each job's plain value
+overrides (``seed=3``, ``learner.B=[0.4]``) to a copy of it, which checks their keys and types
+against the schema as composition does; then it runs flexilc's own checks of every value on the
+job's config (:func:`flexilc.cli.run_job.check_job`: the checks of a run's build and outputs, a
+plant built once per distinct plant config, no gravity feed-forward). A sweep with a bad key, group option or
+value in any job (``trials=5,0``) fails before any job runs, with one line naming the job; with
+``max_batch_size`` set, every batch is checked before the first is launched. Launching is
+Hydra's launcher's, unchanged.
 
 At the end it prints one line on how the jobs ended (``flexilc collect`` gives the detail).
 Its config node is conf/hydra/sweeper/flexilc.yaml.
@@ -15,6 +19,7 @@ Its config node is conf/hydra/sweeper/flexilc.yaml.
 
 from __future__ import annotations
 
+import copy
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,15 +29,24 @@ from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override, OverrideType
 from hydra.errors import ConfigCompositionException
-from omegaconf import OmegaConf
+from omegaconf import OmegaConf, open_dict
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
 
 
 class FlexilcSweeper(BasicSweeper):
     """Hydra's :class:`BasicSweeper` with :meth:`validate_batch_is_legal` composing one job per
-    distinct set of config-group choices, and a one-line account of the jobs at the end."""
+    distinct set of config-group choices and checking every job's values, and a one-line account
+    of the jobs at the end."""
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        """Check every job of the sweep (all batches, with the first) as :func:`flexilc.config.build.build_run`
+        would, before any job starts; raise a one-line error naming the first bad job."""
+        if self.overrides is not None and self.batch_index > 1:
+            return  # checked with the first batch
+        jobs = [job for b in self.overrides for job in b] if self.overrides is not None else list(batch)
+        from flexilc.cli.run_job import check_job  # the numeric core, imported only when a sweep is checked
+        from flexilc.errors import ConfigError
+
         loader = self.hydra_context.config_loader
         parser = OverridesParser.create(config_loader=loader)
         groups: dict[str, bool] = {}
@@ -45,26 +59,23 @@ class FlexilcSweeper(BasicSweeper):
             return not groups[o.key_or_group]
 
         composed: dict[tuple, Any] = {}
-        checked: set[tuple] = set()
-        for overrides in batch:
+        plants: dict = {}
+        for num, overrides in enumerate(jobs):
             parsed = parser.parse_overrides(list(overrides))
             choices = tuple(o.input_line for o in parsed if not plain_value(o))
-            values = [o for o in parsed if plain_value(o)]
             if choices not in composed:
-                composed[choices] = loader.load_sweep_config(master_config=self.config, sweep_overrides=list(overrides))
-                checked.update((choices, o.input_line) for o in values)
-                continue
-            for o in values:
-                if (choices, o.input_line) in checked:
-                    continue
-                checked.add((choices, o.input_line))
-                try:
-                    OmegaConf.update(composed[choices], o.key_or_group, o.value(), merge=True)
-                except (ConfigAttributeError, ConfigKeyError) as exc:
-                    raise ConfigCompositionException(
-                        f"Could not override '{o.key_or_group}'.\nTo append to your config use +{o.input_line}") from exc
-                except OmegaConfBaseException as exc:
-                    raise ConfigCompositionException(f"Error merging override {o.input_line}") from exc
+                cfg = loader.load_sweep_config(master_config=self.config, sweep_overrides=list(choices))
+                with open_dict(cfg):
+                    del cfg["hydra"]  # a job's config, as the task function gets it
+                composed[choices] = cfg
+            cfg = copy.deepcopy(composed[choices])
+            for o in parsed:
+                if plain_value(o):
+                    _apply(cfg, o)
+            try:
+                check_job(cfg, plants)
+            except ConfigError as exc:
+                raise ConfigError(f"job {num} ({' '.join(overrides)}): {exc}") from None
 
     def sweep(self, arguments: list[str]) -> Any:
         try:
@@ -74,3 +85,14 @@ class FlexilcSweeper(BasicSweeper):
                 from flexilc.sweep.collect import sweep_report
                 for line in sweep_report(Path(self.config.hydra.sweep.dir)):
                     print(line, file=sys.stderr)
+
+
+def _apply(cfg, o: Override) -> None:
+    """Apply one plain value override as Hydra's composition does (a key the schema lacks, a value of the
+    wrong type: Hydra's message, without its advice to add the key with ``+``, which the schema refuses)."""
+    try:
+        OmegaConf.update(cfg, o.key_or_group, o.value(), merge=True)
+    except (ConfigAttributeError, ConfigKeyError) as exc:
+        raise ConfigCompositionException(f"Could not override '{o.key_or_group}'") from exc
+    except OmegaConfBaseException as exc:
+        raise ConfigCompositionException(f"Error merging override {o.input_line}") from exc

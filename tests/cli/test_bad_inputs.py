@@ -42,6 +42,18 @@ RUN = [  # (overrides, words the one line must contain)
     (["learner.B=[[1,2,3]]"], "learner.B"),
     (["learner._target_=no.such.Class"], "no.such.Class"),
     (["seed=-1"], "seed"),
+    # issue 20, items 8 and 9: each line as the user now reads it
+    (["sim.dt=1"], "sim.dt = 1 s is beyond the RK4 stability limit of this closed loop, 0.0326 s (its fastest mode "
+                   "is 89.95 rad/s); sim.dt is in seconds: did you mean 0.001?"),
+    (["sim.dt=0.0375"], "sim.dt = 0.0375 s is beyond the RK4 stability limit"),
+    (["reference.q_final=[90,45]"], "reference.q_final, joint 1: |q| = 90 beyond sim.q_bound = 20 rad (degrees instead of rad?)"),
+    (["reference.q0=[-90,170]"], "reference.q0, joint 2: |q| = 170 beyond sim.q_bound = 20 rad (degrees instead of rad?)"),
+    (["plant=planar_chain", "plant.m=[1.0,0.8,0.4]"],
+     "plant.m has 3 entries but plant.n = 2: give one number or 2 (one per joint), got [1.0, 0.8, 0.4]"),
+    (["--trials", "10"], "--trials is not an option: overrides are key=value, write trials=10"),
+    (["--trial=10"], "write trials=10"),
+    (["learner=third_ordr"], "learner has no option 'third_ordr' (did you mean `learner=third_order`?)"),
+    (["trial=10"], "flexilc: error: unknown config key trial (did you mean `trials`?)"),
 ]
 
 
@@ -51,6 +63,24 @@ def test_bad_run_inputs(capsys, tmp_path, overrides, words):
     code, err = cli(capsys, "run", *overrides, *out)
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and words in lines[0] and "Traceback" not in err, err
+    assert "To append to your config use" not in err and "full_key" not in err and "np.float64" not in err
+
+
+WARN = [  # (overrides, the one warning line): the run completes (exit 0)
+    (["learner=norm_optimal", "learner.B=[1]"],
+     "flexilc: warning: learner.kind=norm_optimal ignores learner.B (it reads q_filter, w_e, w_dv, linearize, gain)"),
+    (["learner=third_order", "learner.kind=gradient"],
+     "flexilc: warning: learner.kind=gradient ignores learner.order, learner.A, learner.B (it reads q_filter, w_e, beta, "
+     "linearize, gain)"),
+]
+
+
+@pytest.mark.parametrize("overrides,line", WARN, ids=[" ".join(o) for o, _ in WARN])
+def test_questionable_run_inputs_warn_in_one_line(capsys, tmp_path, overrides, line):
+    code, err = cli(capsys, "run", *overrides, "trials=1", "output.rerun=false", "output.progress=never",
+                    f"hydra.run.dir={tmp_path / 'r'}")
+    assert code == 0 and err.strip().splitlines() == [line], err
+    assert json.loads((tmp_path / "r" / "run.json").read_text())["warnings"] == [line.removeprefix("flexilc: warning: ")]
 
 
 def saved_run(capsys, tmp_path, name="run", *extra):
@@ -193,6 +223,16 @@ def case_collect_not_a_sweep(capsys, tmp_path):
 
 def case_collect_missing_dir(capsys, tmp_path):
     return ["collect", tmp_path / "nope"], "no such directory"
+
+
+def case_sweep_with_a_bad_value_in_job_1(capsys, tmp_path):
+    return ["run", "-m", "trials=5,0", "output.rerun=false", f"hydra.sweep.dir={tmp_path / 's'}"], \
+        "flexilc: error: job 1 (trials=0 output.rerun=False): trials must be ≥ 1, got 0"
+
+
+def case_sweep_with_a_step_in_ms(capsys, tmp_path):
+    return ["run", "-m", "sim.dt=0.001,1", "output.rerun=false", f"hydra.sweep.dir={tmp_path / 's'}"], \
+        "did you mean 0.001?"
 
 
 def case_tune_unknown_study(capsys, tmp_path):

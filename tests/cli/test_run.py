@@ -2,6 +2,7 @@
 
 import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -32,7 +33,7 @@ def test_run_writes_histories_snapshot_and_run_info(tmp_path):
 
 
 @pytest.mark.parametrize("override,named", [
-    ("learner=fourth_order", "learner/fourth_order"),
+    ("learner=fourth_order", "learner has no option 'fourth_order'"),
     ("trails=3", "trails"),
     ("trials=abc", "abc"),
     ("plant.m1=-0.5", "plant.m1"),
@@ -50,6 +51,61 @@ def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, override, named):
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0] and "Traceback" not in res.stderr, res.stderr
+
+
+def closing(res):
+    return [line for line in res.stdout.splitlines() if not line.startswith("[")]  # without Hydra's log lines
+
+
+def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(tmp_path):
+    """The paper's law on the default arm: max|e_q| grows from trial 1; the closing lines say so, per joint
+    with the ratio (as summary.parquet has it), point to the README section that explains it and to a
+    learner that converges, and name the two commands that look at the run, which work on it."""
+    from flexilc.cli.run_job import WHY_SECTION
+    out = tmp_path / "run"
+    res = flexilc("run", "trials=3", "output.progress=never", f"hydra.run.dir={out}")
+    assert res.returncode == 0, res.stderr
+    lines = closing(res)
+    summary = pd.read_parquet(out / "summary.parquet").sort_values(["trial", "joint"])
+    first, last = (summary[summary.trial == k].max_abs_e_q.to_numpy() for k in (1, 3))
+    assert last[0] > first[0] and last[1] > first[1]  # the paper's law: the error grows
+    assert lines == [
+        f"flexilc: third_order/nominal: 3 trials complete -> {out}",
+        f"  max|e_q| from trial 1 to 3: joint 1 {first[0]:.4g} -> {last[0]:.4g} rad (×{last[0] / first[0]:.3g}), "
+        f"joint 2 {first[1]:.4g} -> {last[1]:.4g} rad (×{last[1] / first[1]:.3g}): the error grew",
+        f"  the paper's laws make the error grow on this arm: README, section \"{WHY_SECTION}\"; learner=pd_q_first converges",
+        f"  look at it: flexilc figures {out}, flexilc view {out}",
+    ]
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    assert f"\n## {WHY_SECTION}\n" in readme and "Why the paper's laws fail on this plant" in readme
+    figures_command = lines[-1].removeprefix("  look at it: ").split(", ")[0]  # flexilc figures OUT
+    figures = flexilc(*figures_command.split()[1:])
+    assert figures.returncode == 0 and (out / "figures").is_dir(), figures.stderr
+
+
+def test_a_falling_error_is_said_so_and_quiet_keeps_one_line(tmp_path):
+    res = flexilc("run", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'a'}")
+    assert res.returncode == 0, res.stderr
+    lines = closing(res)
+    assert len(lines) == 3 and lines[1].endswith(": the error fell") and "README" not in res.stdout
+    assert lines[2] == f"  look at it: flexilc figures {tmp_path / 'a'}"  # no run.rrd: no `flexilc view`
+    res = flexilc("run", "--quiet", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'b'}")
+    assert res.returncode == 0, res.stderr
+    last = json.loads((tmp_path / "b" / "run.json").read_text())["max_abs_e_q_last"]
+    assert closing(res) == [f"flexilc: pd_q_first/nominal: 3 trials complete, max|e_q| at trial 3 = "
+                            f"{np.array2string(np.array(last), precision=4)} rad -> {tmp_path / 'b'}"]
+
+
+def test_the_verdict_names_the_joints_that_grew():
+    from flexilc.cli.run_job import closing_lines
+    info = {"learner": "pd_q_first", "scenario": "nominal", "trials_completed": 5, "max_abs_e_q_last": [0.1, 0.3]}
+    lines = closing_lines(info, np.array([0.2, 0.2]), Path("D"), rerun=False)
+    assert lines[1].endswith("joint 1 0.2 -> 0.1 rad (×0.5), joint 2 0.2 -> 0.3 rad (×1.5): the error grew on joint 2 "
+                             "and fell on the others")
+    assert lines[2].endswith("learner=norm_optimal converges")  # not the run's own learner
+    one = closing_lines({**info, "trials_completed": 1}, np.array([0.1, 0.3]), Path("D"), rerun=True)
+    assert one == ["flexilc: pd_q_first/nominal: 1 trial complete -> D", "  max|e_q| at trial 1: joint 1 0.1 rad, "
+                   "joint 2 0.3 rad", "  look at it: flexilc figures D, flexilc view D"]
 
 
 def test_paper_literal_feedback_diverges_with_status_3(tmp_path):
@@ -101,6 +157,7 @@ def test_multirun_writes_six_result_sets(tmp_path):
         seen.add((info["learner"], info["scenario"]))
         assert pd.read_parquet(d / "errors.parquet").trial.max() == 2
     assert len(seen) == 6 and (sweep / "multirun.yaml").exists()
+    assert len(closing(res)) == 6 and all(" trials complete, max|e_q| at trial 2 = " in line for line in closing(res))
 
 
 def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(tmp_path):

@@ -4,6 +4,7 @@ per distinct set of config-group choices."""
 import dataclasses
 from pathlib import Path
 
+import pytest
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeperConf
 from omegaconf import OmegaConf
@@ -35,11 +36,50 @@ def test_a_bad_value_in_any_job_stops_the_sweep_before_it_starts(tmp_path, capsy
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]  # no job started
 
 
+@pytest.mark.parametrize("batch", [None, 1])
+def test_a_value_that_only_the_build_refuses_stops_the_sweep_before_it_starts(tmp_path, capsys, batch):
+    """trials=0 has the right type; flexilc's own checks refuse it, in job 1 (of the second batch of one)."""
+    code, err = cli(capsys, "run", "-m", "trials=1,0", *QUIET[1:], f"hydra.sweeper.max_batch_size={batch or 'null'}",
+                    f"hydra.sweep.dir={tmp_path}")
+    assert code == 2 and err.strip().splitlines() == [
+        "flexilc: error: job 1 (trials=0 output.rerun=False output.histories=summary output.progress=never): "
+        "trials must be ≥ 1, got 0"]
+    assert not [p for p in tmp_path.iterdir() if p.is_dir()]  # job 0 did not start either
+
+
+def test_an_output_level_no_writer_knows_stops_the_sweep_before_it_starts(tmp_path, capsys):
+    code, err = cli(capsys, "run", "-m", "output.histories=all,some", "trials=1", "output.rerun=false",
+                    f"hydra.sweep.dir={tmp_path}")
+    assert code == 2 and "job 1 (output.histories=some" in err and "got 'some'" in err, err
+    assert not [p for p in tmp_path.iterdir() if p.is_dir()]
+
+
+def test_every_job_is_checked_on_its_own_config(tmp_path, capsys):
+    """Each job's values are applied to a fresh copy of its group choices' config: job 2's sim.T=3.0005 with
+    sim.dt=0.001 is not a whole number of steps, though each value passes with the other jobs'."""
+    code, err = cli(capsys, "run", "-m", "sim.T=3.0,2.0,3.0005", *QUIET, f"hydra.sweep.dir={tmp_path}")
+    assert code == 2 and "job 2 (sim.T=3.0005" in err and "whole number of steps" in err, err
+
+
+def test_the_check_builds_each_distinct_plant_once(monkeypatch):
+    import flexilc.config.build as build
+    from flexilc.config.compose import compose_config
+    built = []
+    original = build.build_plant
+    monkeypatch.setattr(build, "build_plant", lambda cfg: built.append(1) or original(cfg))
+    plants = {}
+    for overrides in (["seed=1"], ["seed=2"], ["plant.m1=0.6"]):
+        build.check_run(compose_config(overrides), plants)
+    assert len(built) == 2 and len(plants) == 2
+    with pytest.raises(build.ConfigError, match="trials must be ≥ 1"):
+        build.check_run(compose_config(["trials=0"]), plants)
+
+
 def test_a_misspelt_key_or_option_stops_the_sweep(tmp_path, capsys):
     code, err = cli(capsys, "run", "-m", "learner=first_order,pd_q_frist", *QUIET, f"hydra.sweep.dir={tmp_path}")
     assert code == 2 and "pd_q_frist" in err
     code, err = cli(capsys, "run", "-m", "learner=first_order", "learner.ordr=1,2", *QUIET, f"hydra.sweep.dir={tmp_path}")
-    assert code == 2 and "learner.ordr" in err and "did you mean `learner.order`?" in err
+    assert code == 2 and "learner.ordr" in err and "did you mean `learner.order`?" in err and "+learner.ordr" not in err
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
 
 
