@@ -94,15 +94,18 @@ def collect_cmd(sweep: Path = typer.Argument(..., help="A sweep directory (flexi
 
     The dataset holds the jobs, the per-trial summaries and, on request, the histories, with the
     swept overrides as columns."""
-    from flexilc.sweep.collect import collect, incomplete_line, status_counts
+    from flexilc.sweep.collect import collect, final_error_lines, incomplete_line, status_counts
     result = collect(sweep, histories=histories, out_dir=out, figures=figures)
     for job in result.jobs:
         if job.status != "complete":
             print(incomplete_line(job), file=sys.stderr)
+    for line in final_error_lines(result.jobs, result.swept):
+        print(line)
     rows = ", ".join(f"{name} ({n} rows)" for name, n in result.files.items())
     swept = ", ".join(result.swept) or "none"
+    recording = f", {result.recording.name} (`flexilc view {sweep}` compares the jobs)" if result.recording else ""
     print(f"flexilc: {len(result.jobs)} jobs ({status_counts(result.jobs)}), swept: {swept} -> "
-          f"{result.out_dir}: {rows}, {len(result.figures)} figure files")
+          f"{result.out_dir}: {rows}, {len(result.figures)} figure files{recording}")
 
 
 @app.command("tune")
@@ -176,8 +179,9 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The measured log of the
 def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep directories or .rrd files."),
          web: bool = typer.Option(False, "--web", help="Serve the web viewer on 127.0.0.1 instead of a native window."),
          screenshot: Path = typer.Option(None, help="Render in headless Chromium to this PNG and exit."),
-         tab: str = typer.Option("errors", help="Tab shown by --screenshot: errors, inputs, tracking, rates, step.")) -> None:
-    """Open the Rerun viewer on one or more runs' timelines (a sweep: one recording per job)."""
+         tab: str = typer.Option("errors", help="Tab to open: errors, inputs, tracking, rates, step.")) -> None:
+    """Open the Rerun viewer on one or more runs' timelines (a sweep: one recording per job, and
+    the comparison of every job once `flexilc collect` has run; --screenshot renders the first)."""
     from flexilc.cli.view import open_viewer
     open_viewer(paths, web=web, screenshot=screenshot, tab=tab)
 

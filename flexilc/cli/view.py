@@ -1,32 +1,37 @@
 """``flexilc view``: open one or many runs' recordings in the Rerun viewer.
 
 Each run's ``run.rrd`` has its own recording id, so a sweep opens as one recording per job in
-one viewer (pick them in the recordings panel on the left, or compare them one after another).
+one viewer (the left panel lists them when several are open; each names its run above its views).
+A collected sweep (``flexilc collect``) opens with its ``collected/sweep.rrd`` first: every job's
+error per trial on one view, and what ``--screenshot`` renders of the sweep.
 """
 
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import pyarrow.parquet as pq
 
 from flexilc.errors import ConfigError
-from flexilc.io import webview
-from flexilc.io.parquet import SUMMARY_FILE
+from flexilc.io import sweep_recording, webview
+from flexilc.io.parquet import JOBS_FILE, SUMMARY_FILE
 from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint, check_tab
 from flexilc.io.runinfo import RUN_FILE
 from flexilc.io.runs import check_run
+from flexilc.io.sweep_recording import SWEEP_RRD
+from flexilc.sweep.collect import OUT_DIR
 
 WEB_PORT, GRPC_PORT = 9090, 9876
 
 
 def recordings(paths: list[Path]) -> list[Path]:
-    """The .rrd files named by ``paths``: files as given, directories searched for run.rrd."""
+    """The .rrd files named by ``paths``: files as given, directories searched for run.rrd (a
+    collected sweep's ``collected/sweep.rrd`` before its jobs' recordings)."""
     found: list[Path] = []
     for path in paths:
         if path.is_file():
@@ -34,7 +39,8 @@ def recordings(paths: list[Path]) -> list[Path]:
                 raise ConfigError(f"not a Rerun recording (.rrd): {path}")
             found.append(path)
         elif path.is_dir():
-            inside = [path / RRD_FILE] if (path / RRD_FILE).exists() else sorted(path.rglob(RRD_FILE))
+            sweep = [path / OUT_DIR / SWEEP_RRD] if (path / OUT_DIR / SWEEP_RRD).exists() else []
+            inside = [path / RRD_FILE] if (path / RRD_FILE).exists() else [*sweep, *sorted(path.rglob(RRD_FILE))]
             if not inside:
                 raise ConfigError(f"no Rerun recording (run.rrd) at or below {path} "
                                   "(were the runs made with output.rerun=false?)")
@@ -55,7 +61,7 @@ def check_recording(rrd: Path) -> None:
             raise ConfigError(f"{rrd}: its run is not complete: {why}")
         if run.info.get("rrd_footer") is False:  # a long run streamed without footer; run.json vouches for it
             return
-    verify = [shutil.which("rerun") or "rerun", "rrd", "verify", str(rrd)]
+    verify = [*webview.rerun_command(), "rrd", "verify", str(rrd)]
     try:
         res = subprocess.run(verify, capture_output=True, text=True, timeout=120)
     except (OSError, subprocess.TimeoutExpired):
@@ -67,18 +73,51 @@ def check_recording(rrd: Path) -> None:
         raise ConfigError(f"{rrd}: not a complete Rerun recording ({detail})")
 
 
-def tab_blueprint(rrds: list[Path], tab: str, out_dir: Path) -> Path:
-    """A blueprint file (.rbl) that opens ``tab`` for the runs of ``rrds``."""
-    shapes = []
-    for rrd in rrds:
-        summary = rrd.parent / SUMMARY_FILE
-        if not summary.exists():
-            raise ConfigError(f"--tab needs the run's {SUMMARY_FILE} beside {rrd}")
-        table = pq.read_table(summary, columns=["trial", "joint"])
-        shapes.append((max(table.column("joint").to_pylist()), max(table.column("trial").to_pylist())))
-    path = out_dir / f"{tab}.rbl"
-    blueprint(max(s[0] for s in shapes), max(s[1] for s in shapes), tab=tab).save(APPLICATION_ID, path)
-    return path
+def view_blueprints(rrds: list[Path], tab: str, out_dir: Path) -> list[Path]:
+    """Blueprint files (.rbl, in ``out_dir``) to open after ``rrds`` where their default blueprints are
+    not what is asked: the runs' tab ``tab``, and, with several recordings, the left panel open on
+    the list of recordings (a run's and a sweep's blueprint each, as they are separate applications)."""
+    runs = [r for r in rrds if r.name != SWEEP_RRD]
+    several = len(rrds) > 1
+    files = []
+    if runs and (tab != TABS[0] or several):
+        shapes = []
+        for rrd in runs:
+            summary = rrd.parent / SUMMARY_FILE
+            if not summary.exists():
+                raise ConfigError(f"the viewer's layout needs the run's {SUMMARY_FILE} beside {rrd}")
+            table = pq.read_table(summary, columns=["trial", "joint"])
+            shapes.append((max(table.column("joint").to_pylist()), max(table.column("trial").to_pylist())))
+        files.append(out_dir / f"{tab}.rbl")
+        blueprint(max(s[0] for s in shapes), max(s[1] for s in shapes), tab=tab, sources=several).save(
+            APPLICATION_ID, files[-1])
+    if several and len(runs) < len(rrds):
+        jobs = [pq.read_metadata(r.parent / JOBS_FILE).num_rows for r in rrds if r.name == SWEEP_RRD
+                and (r.parent / JOBS_FILE).exists()]
+        files.append(out_dir / "sweep.rbl")
+        sweep_recording.blueprint(max(jobs, default=0), sources=True).save(sweep_recording.APPLICATION_ID, files[-1])
+    return files
+
+
+def shoot(rrds: list[Path], png: Path, tab: str) -> None:
+    """Render the first of ``rrds`` (a collected sweep's comparison, when it is among them; the first
+    run's recording for a ``tab`` other than the first) in the web viewer to ``png``, with a progress
+    line on stderr at each stage. One recording only: the viewer shows one at a time, and which of
+    several it shows first is its choice."""
+    runs = [r for r in rrds if r.name != SWEEP_RRD]
+    if tab != TABS[0] and not runs:
+        raise ConfigError(f"--tab {tab}: {rrds[0]} is a sweep's comparison, one view without tabs; name a job's "
+                          "directory for its tabs")
+    shown = rrds[0] if tab == TABS[0] else runs[0]
+    started = time.monotonic()
+
+    def stage(line: str) -> None:
+        print(f"flexilc: view: {line} ({time.monotonic() - started:.0f} s)", file=sys.stderr, flush=True)
+
+    with tempfile.TemporaryDirectory(prefix="flexilc-view-") as tmp:
+        webview.screenshot([shown, *view_blueprints([shown], tab, Path(tmp))], png, on_stage=stage)
+    others = f" (the first of {len(rrds)} recordings; name another to render it)" if len(rrds) > 1 else ""
+    print(f"flexilc: {shown}{others}, tab {tab} -> {png} ({time.monotonic() - started:.0f} s)")
 
 
 def open_viewer(paths: list[Path], *, web: bool = False, screenshot: Path | None = None, tab: str = TABS[0]) -> None:
@@ -91,25 +130,31 @@ def open_viewer(paths: list[Path], *, web: bool = False, screenshot: Path | None
     web : bool
         Serve the web viewer on 127.0.0.1 (blocks until interrupted) instead of a native window.
     screenshot : Path, optional
-        Render the viewer in headless Chromium to this PNG and return.
+        Render the first recording in the web viewer in headless Chromium to this PNG and return
+        (:func:`shoot`).
     tab : str
-        Tab of the blueprint the screenshot shows (one of ``TABS``).
+        Tab of the runs' blueprint to open (one of ``TABS``).
     """
     check_tab(tab)
     rrds = recordings(paths)
+    for path in paths:
+        if (path / "multirun.yaml").exists() and not (path / OUT_DIR / SWEEP_RRD).exists():
+            print(f"flexilc: `flexilc collect {path}` adds a recording that compares every job of the sweep",
+                  file=sys.stderr)
     if screenshot is not None:
-        with tempfile.TemporaryDirectory(prefix="flexilc-view-") as tmp:
-            extra = [] if tab == TABS[0] else [tab_blueprint(rrds, tab, Path(tmp))]
-            webview.screenshot([*rrds, *extra], screenshot)
-        print(f"flexilc: {len(rrds)} recording(s), tab {tab} -> {screenshot}")
+        shoot(rrds, screenshot, tab)
         return
-    if web:
-        print(f"flexilc: serving {len(rrds)} recording(s); open {webview.viewer_url(WEB_PORT, GRPC_PORT)}")
-        raise SystemExit(subprocess.call(webview.viewer_command(rrds, WEB_PORT, GRPC_PORT)))
+    several = f"; pick one in the list on the left ({len(rrds)} recordings)" if len(rrds) > 1 else ""
     has_display = sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    viewer = shutil.which("rerun")
-    if has_display and viewer:
-        raise SystemExit(subprocess.call([viewer, *map(str, rrds)]))
+    if web or has_display:
+        with tempfile.TemporaryDirectory(prefix="flexilc-view-") as tmp:
+            files = [*rrds, *view_blueprints(rrds, tab, Path(tmp))]
+            if web:
+                print(f"flexilc: serving {len(rrds)} recording(s); open {webview.viewer_url(WEB_PORT, GRPC_PORT)}"
+                      f"{several}")
+                raise SystemExit(subprocess.call(webview.viewer_command(files, WEB_PORT, GRPC_PORT)))
+            print(f"flexilc: opening {len(rrds)} recording(s) in the Rerun viewer{several}")
+            raise SystemExit(subprocess.call([*webview.rerun_command(), *map(str, files)]))
     files = " ".join(map(str, rrds))
     print(f"flexilc: no display here. To review {len(rrds)} recording(s):\n"
           f"  on a machine with a display:  rerun {files}\n"

@@ -9,11 +9,17 @@ Layout
     colour map (viridis, trial 1 dark blue to the last trial yellow).
 ``reference/q_d/joint_<j>``
     The desired link angle q_d (rad) on ``time``, logged once (it is the same in every trial).
-``per_trial/log10_{max_abs,rms}_e_q/joint_<j>``
-    Static bar charts over the trial number of log10 max_t|e_q| and log10 RMS e_q (rad).
-    Static data shows whatever timeline is active, so the metrics are visible the moment
-    the recording opens on ``time`` (Rerun 0.41 has one active timeline for all views and no
-    per-view timeline; a scalar series on ``trial`` would be empty there).
+``run``
+    A static markdown line naming the run: learner, scenario, seed and the run directory (in a
+    sweep, the job number and its overrides); every tab shows it above its views, so the
+    recording on screen is named whichever of several opened recordings is active.
+``per_trial/digits_{max_abs,rms}_e_q/joint_<j>/<k>``
+    Static bar charts of the "digits of accuracy" −log10(max_t|e_q| / 1 rad) and
+    −log10(RMS e_q / 1 rad) of trial k: one bar at x = k in trial k's colour, so a taller bar is
+    a smaller error (a bar below 0 an error above 1 rad) and the bars are the colour key of the
+    curves above them. Static data shows whatever timeline is active, so the metrics are visible
+    the moment the recording opens on ``time`` (Rerun 0.41 has one active timeline for all views
+    and no per-view timeline; a scalar series on ``trial`` would be empty there).
 ``metrics/{max_abs_e_q,rms_e_q}/joint_<j>``
     The same metrics as scalar series on the ``trial`` sequence timeline.
 ``at_trial/e_q/joint_<j>``
@@ -21,7 +27,7 @@ Layout
     follows the cursor, so a reviewer steps through the trials one at a time.
 
 The default blueprint opens on the ``time`` timeline in the tab "errors": one column per joint,
-e_qj of every trial above the per-trial bar charts of that joint. Further tabs: "inputs" (v and
+e_qj of every trial above the per-trial bar charts of that joint, under the line naming the run. Further tabs: "inputs" (v and
 u), "tracking" (q of every trial against q_d), "rates" (e_dq, e_ddq), and "step", whose views
 are on the ``trial`` timeline (switch the time panel to ``trial`` and step with the arrow keys).
 
@@ -33,26 +39,30 @@ several runs opened together stay separate recordings in one viewer.
 from __future__ import annotations
 
 import uuid
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from matplotlib import colormaps
+from rerun_bindings import check_for_rrd_footer
 
-from flexilc.errors import ConfigError
+from flexilc.errors import ConfigError, OutputError
 from flexilc.history import SIGNALS, History
-from flexilc.io.atomic import AtomicFile
+from flexilc.io.atomic import AtomicFile, refusal
 
 RRD_FILE = "run.rrd"
 TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")
 APPLICATION_ID = "flexilc"
 REFERENCE_COLOR = [230, 60, 60]
-BAR_COLOR = [31, 119, 180]
 JOINT_COLORS = ([31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40])  # matplotlib C0..C3
 LEGEND_MAX_TRIALS = 10
 TABS = ("errors", "inputs", "tracking", "rates", "step")
+RUN_LABEL = "run"  # entity of the markdown line naming the run
+RUN_LABEL_SHARE = 16  # height of each row of a tab against the line naming the run (1)
+DIGITS_BAR_WIDTH = 0.8  # width of a per-trial bar, trials
 
 
 def trial_label(trial: int, n_trials: int) -> str:
@@ -65,10 +75,22 @@ def trial_path(series: str, joint: int, trial: int, n_trials: int) -> str:
     return f"trials/{series}/joint_{joint}/{trial_label(trial, n_trials)}"
 
 
+def run_name(keys: dict, out_dir: Path) -> str:
+    """``learner · scenario · seed s · <run directory>``: the recording's name and the line naming
+    the run on screen (a sweep job's directory is its number and overrides, ``2_learner=gradient``)."""
+    return f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {Path(out_dir).name}"
+
+
 def trial_colors(n_trials: int) -> np.ndarray:
     """One RGB colour per trial, shape (K, 3), uint8: viridis from trial 1 to trial K."""
     s = np.linspace(0.0, 1.0, n_trials) if n_trials > 1 else np.zeros(1)
     return (colormaps["viridis"](s)[:, :3] * 255).round().astype(np.uint8)
+
+
+def accuracy_digits(error: np.ndarray) -> np.ndarray:
+    """Digits of accuracy −log10(error / 1 rad), capped at 16 for an error of 0 (same shape)."""
+    with np.errstate(divide="ignore"):
+        return np.minimum(-np.log10(np.asarray(error, dtype=float)), 16.0)
 
 
 def trial_series(history: History) -> dict[str, np.ndarray]:
@@ -92,17 +114,20 @@ def check_tab(tab: str) -> None:
         raise ConfigError(f"unknown tab {tab!r}; choose one of {', '.join(TABS)}")
 
 
-def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint:
+def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0], sources: bool = False) -> rrb.Blueprint:
     """The default blueprint; every entity filter is a trailing ``/**`` or an exact path.
 
     Parameters
     ----------
     n_joints, n_trials : int
         Shape of the run. Legends (one entry per trial) are shown up to
-        ``LEGEND_MAX_TRIALS`` trials; beyond, the hover tooltip still names each curve's trial.
+        ``LEGEND_MAX_TRIALS`` trials; beyond, the per-trial bars of the errors tab (one bar per
+        trial in its colour) are the colour key, and the hover tooltip names each curve's trial.
     tab : str
         The tab that opens, one of ``TABS``; the step tab opens on the ``trial`` timeline,
         the others on ``time``.
+    sources : bool
+        Open the left panel on the list of recordings (several opened together); else it is collapsed.
     """
     check_tab(tab)
     joints = range(1, n_joints + 1)
@@ -113,37 +138,77 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0]) -> rrb.Blueprint
         return [_series_view(f"{title}{j} of every trial ({unit})", f"/trials/{signal}/joint_{j}", legend)
                 for j in joints]
 
+    def named(name: str, *rows: rrb.Container) -> rrb.Vertical:
+        """A tab: the line naming the run above ``rows``."""
+        return rrb.Vertical(rrb.TextDocumentView(origin=f"/{RUN_LABEL}", titlebar=False), *rows,
+                            row_shares=[1, *[RUN_LABEL_SHARE] * len(rows)], name=name)
+
     e_q_views = per_joint("e_q", "e_q", "rad")
-    errors = rrb.Horizontal(
+    errors = named(TABS[0], rrb.Horizontal(
         *[rrb.Vertical(
             e_q_views[j - 1],
-            rrb.Horizontal(*[rrb.BarChartView(name=f"log10 {label}{j} per trial (rad)",
-                                              origin=f"/per_trial/log10_{metric}/joint_{j}", plot_legend=no_legend)
-                             for metric, label in (("max_abs_e_q", "max|e_q"), ("rms_e_q", "RMS e_q"))]),
-            row_shares=[3, 2]) for j in joints],
-        name=TABS[0],
-    )
-    inputs = rrb.Vertical(rrb.Horizontal(*per_joint("v", "v", "N·m")), rrb.Horizontal(*per_joint("u", "u", "N·m")),
-                          name=TABS[1])
-    tracking = rrb.Horizontal(
+            rrb.Horizontal(*[rrb.BarChartView(name=f"−log10 {label}: taller = smaller error",
+                                              origin=f"/per_trial/digits_{metric}/joint_{j}", plot_legend=no_legend)
+                             for metric, label in (("max_abs_e_q", f"max|e_q{j}|"), ("rms_e_q", f"RMS e_q{j}"))]),
+            row_shares=[3, 2]) for j in joints]))
+    inputs = named(TABS[1], rrb.Horizontal(*per_joint("v", "v", "N·m")), rrb.Horizontal(*per_joint("u", "u", "N·m")))
+    tracking = named(TABS[2], rrb.Horizontal(
         *[_series_view(f"q{j} of every trial and q_d{j} (red) (rad)", f"/trials/q/joint_{j}", legend,
-                       [f"/reference/q_d/joint_{j}"]) for j in joints],
-        name=TABS[2])
-    rates = rrb.Vertical(rrb.Horizontal(*per_joint("e_dq", "e_dq", "rad/s")),
-                         rrb.Horizontal(*per_joint("e_ddq", "e_ddq", "rad/s²")), name=TABS[3])
-    step = rrb.Vertical(
+                       [f"/reference/q_d/joint_{j}"]) for j in joints]))
+    rates = named(TABS[3], rrb.Horizontal(*per_joint("e_dq", "e_dq", "rad/s")),
+                  rrb.Horizontal(*per_joint("e_ddq", "e_ddq", "rad/s²")))
+    step = named(
+        TABS[4],
         rrb.Horizontal(*[rrb.BarChartView(name=f"e_q{j} of the trial at the cursor (rad)",
                                           origin=f"/at_trial/e_q/joint_{j}", plot_legend=no_legend) for j in joints]),
         rrb.Horizontal(rrb.TimeSeriesView(name="max|e_q| per trial (rad)", origin="/metrics/max_abs_e_q"),
                        rrb.TimeSeriesView(name="RMS e_q per trial (rad)", origin="/metrics/rms_e_q")),
-        name=TABS[4],
     )
     return rrb.Blueprint(
         rrb.Tabs(errors, inputs, tracking, rates, step, active_tab=TABS.index(tab)),
-        rrb.BlueprintPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="expanded" if sources else "collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(timeline="trial" if tab == TABS[4] else "time", state="collapsed", play_state="paused"),
     )
+
+
+def _stopped(file: AtomicFile, what: str) -> OutputError:
+    return OutputError(file.path, refusal(file.tmp) or what)
+
+
+@contextmanager
+def rerun_writing(file: AtomicFile) -> Iterator[None]:
+    """Raise a failure of Rerun's file writer inside (saving or flushing to ``file.tmp``) as the
+    :class:`~flexilc.errors.OutputError` of ``file``, with the OS's reason.
+
+    The writer runs on its own thread: it logs why a write failed (a log the command line
+    silences through ``RUST_LOG``) and stops, and the next flush raises only ``RuntimeError:
+    File-writer thread shut down prematurely``. The reason is found by a write of our own to the
+    same file (:func:`~flexilc.io.atomic.refusal`).
+    """
+    try:
+        yield
+    except RuntimeError as exc:
+        raise _stopped(file, f"Rerun's file writer stopped ({exc})") from None
+
+
+def finish(rec: rr.RecordingStream, file: AtomicFile, footer: bool) -> Path:
+    """Flush ``rec`` to ``file``, close it and rename it into place; returns the final path.
+
+    Rerun writes the footer (if ``footer``) as the file closes and reports no failure there, so
+    the footer is checked. Raises OutputError for a failed write (see :func:`rerun_writing`),
+    after dropping the file.
+    """
+    try:
+        with rerun_writing(file):
+            rec.flush()
+        rec.disconnect()
+        if footer and not check_for_rrd_footer(file.tmp):
+            raise _stopped(file, "Rerun wrote no footer")
+        return file.commit()
+    except BaseException:
+        file.discard()
+        raise
 
 
 #: Recordings of at most this many trials get an RRD footer (see :class:`RecordingWriter`).
@@ -169,6 +234,9 @@ class RecordingWriter:
         :data:`FOOTER_MAX_TRIALS` the file gets Rerun's footer (a chunk index for fast random
         access, which ``rerun rrd verify`` checks); beyond, none: the footer's index is held in memory
         until the end and would grow by about 0.2 MB per trial (``rerun rrd optimize`` adds one later).
+
+    A failed write (a full disk, a file-size limit) raises :class:`~flexilc.errors.OutputError`
+    naming run.rrd and the reason (see :func:`rerun_writing`).
     """
 
     def __init__(self, out_dir: Path, keys: dict, t: np.ndarray, reference: np.ndarray, n_trials: int):
@@ -177,8 +245,11 @@ class RecordingWriter:
         self.t, self.n, self.n_trials = t, reference.shape[2], n_trials
         self.rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
         self.footer = n_trials <= FOOTER_MAX_TRIALS
-        self.rec.save(self.file.tmp, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
-        self.rec.send_recording_name(f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {out_dir.name}")
+        with rerun_writing(self.file):
+            self.rec.save(self.file.tmp, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
+        name = run_name(keys, out_dir)
+        self.rec.send_recording_name(name)
+        self.rec.log(RUN_LABEL, rr.TextDocument(f"**{name}**", media_type=rr.MediaType.MARKDOWN), static=True)
         self.colors = trial_colors(n_trials)
         self.time = rr.TimeColumn("time", duration=t)
         self.bar_width = np.full(t.shape, t[1] - t[0] if t.size > 1 else 1.0, dtype=np.float32)
@@ -205,7 +276,8 @@ class RecordingWriter:
                          rr.BarChart(series["e_q"][0, :, j], abscissa=self.t, widths=self.bar_width, color=color))
         self.metrics["max_abs_e_q"].append(trial.max_abs("e_q")[0])
         self.metrics["rms_e_q"].append(trial.rms("e_q")[0])
-        self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
+        with rerun_writing(self.file):
+            self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
 
     def close(self) -> Path:
         """Log the per-trial metrics, finish the file and rename it into place."""
@@ -219,13 +291,11 @@ class RecordingWriter:
                 self.rec.log(ent, rr.SeriesLines(names=f"joint {j + 1}", colors=JOINT_COLORS[j % len(JOINT_COLORS)]),
                              static=True)
                 self.rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=values[:, j]))
-                with np.errstate(divide="ignore"):
-                    log10 = np.maximum(np.log10(values[:, j]), -16.0)
-                self.rec.log(f"per_trial/log10_{name}/joint_{j + 1}",
-                             rr.BarChart(log10, abscissa=trials - 0.5, color=BAR_COLOR), static=True)
-        self.rec.flush()
-        self.rec.disconnect()
-        return self.file.commit()
+                for k, value in zip(trials, accuracy_digits(values[:, j]), strict=True):
+                    self.rec.log(f"per_trial/digits_{name}/joint_{j + 1}/{trial_label(k, self.n_trials)}",
+                                 rr.BarChart([value], abscissa=[k], widths=[DIGITS_BAR_WIDTH],
+                                             color=self.colors[min(k, self.n_trials) - 1]), static=True)
+        return finish(self.rec, self.file, self.footer)
 
     def abort(self) -> None:
         """Drop the recording (an error mid-run)."""

@@ -11,23 +11,26 @@ Needs ``chromium`` (Debian's package) and ``websocket-client`` (the ``browser`` 
 from __future__ import annotations
 
 import base64
+import importlib.util
 import json
 import os
 import shutil
 import signal
 import socket
 import subprocess
+import sys
 import tempfile
 import time
 import urllib.parse
 import urllib.request
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from contextlib import ExitStack, contextmanager
 from pathlib import Path
 
 from flexilc.errors import ConfigError
 
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome")
+PROGRESS_EVERY_S = 10.0  # s between progress lines while the viewer loads
 
 
 def find_chromium() -> str | None:
@@ -39,12 +42,25 @@ def find_chromium() -> str | None:
     return None
 
 
+#: What rerun-sdk's ``rerun`` script runs (its console-script entry point ``rerun_cli.__main__:main``);
+#: ``python -m rerun_cli`` would drop the exit status.
+RERUN_ENTRY = "import sys; from rerun_cli.__main__ import main; sys.exit(main())"
+
+
+def rerun_command() -> list[str]:
+    """The Rerun CLI of the environment flexilc runs in: rerun-sdk's own entry point run by this
+    interpreter, so it is found whether or not that environment's ``bin`` is on PATH (a venv run by
+    its full path, a pipx install), and it is the viewer of the rerun-sdk that wrote the
+    recordings, not another one that PATH may name."""
+    if importlib.util.find_spec("rerun_cli") is None:
+        raise ConfigError(f"the Rerun viewer (rerun-sdk's rerun_cli) is not installed in {sys.prefix}; "
+                          "pip install rerun-sdk there")
+    return [sys.executable, "-c", RERUN_ENTRY]
+
+
 def viewer_command(rrd_paths: Sequence[Path], web_port: int, grpc_port: int) -> list[str]:
     """The Rerun CLI call that serves ``rrd_paths`` in its web viewer on loopback only."""
-    rerun = shutil.which("rerun")
-    if rerun is None:
-        raise ConfigError("the rerun executable (from rerun-sdk) is not on PATH")
-    return [rerun, "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(web_port),
+    return [*rerun_command(), "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(web_port),
             "--port", str(grpc_port), "--renderer", "webgl", *map(str, rrd_paths)]
 
 
@@ -76,8 +92,8 @@ def _wait_http(url: str, timeout: float) -> str:
 def _process(cmd: list[str], **kw):
     """Run ``cmd`` in its own process group and end the whole group on exit.
 
-    (``rerun`` on PATH may be a wrapper that starts the real binary as a child; ending only
-    the wrapper would leave the viewer server running.)
+    (:func:`rerun_command` is a wrapper that starts the real binary as a child; ending only the
+    wrapper would leave the viewer server running.)
     """
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True, **kw)
     try:
@@ -121,7 +137,8 @@ class _DevTools:
 
 
 def screenshot(rrd_paths: Sequence[Path], out_png: Path, *, width: int = 1600, height: int = 1000,
-               settle_s: float = 6.0, timeout_s: float = 120.0, chromium: str | None = None) -> Path:
+               settle_s: float = 6.0, timeout_s: float = 120.0, chromium: str | None = None,
+               on_stage: Callable[[str], None] | None = None) -> Path:
     """Open ``rrd_paths`` in the Rerun web viewer in headless Chromium and save a screenshot.
 
     Parameters
@@ -138,6 +155,9 @@ def screenshot(rrd_paths: Sequence[Path], out_png: Path, *, width: int = 1600, h
         Give up after this long (s) and keep the last picture.
     chromium : str, optional
         Chromium executable; found on PATH by default.
+    on_stage : callable, optional
+        Called with one line at each stage (viewer started, browser started, page loading) and
+        every :data:`PROGRESS_EVERY_S` seconds while the picture is still changing.
 
     Returns
     -------
@@ -148,18 +168,21 @@ def screenshot(rrd_paths: Sequence[Path], out_png: Path, *, width: int = 1600, h
     if chromium is None:
         raise ConfigError("no Chromium found (install Debian's chromium package)")
     try:
-        return _screenshot(rrd_paths, Path(out_png), width, height, settle_s, timeout_s, chromium)
+        return _screenshot(rrd_paths, Path(out_png), width, height, settle_s, timeout_s, chromium,
+                           on_stage or (lambda line: None))
     except (TimeoutError, OSError) as exc:  # a viewer or browser that never answered, a port in use
         raise ConfigError(f"the web viewer could not be rendered: {exc}") from None
 
 
 def _screenshot(rrd_paths: Sequence[Path], out_png: Path, width: int, height: int, settle_s: float,
-                timeout_s: float, chromium: str) -> Path:
+                timeout_s: float, chromium: str, on_stage: Callable[[str], None]) -> Path:
     web_port, grpc_port, debug_port = _free_port(), _free_port(), _free_port()
     env = dict(os.environ, BROWSER="true")  # the Rerun CLI must not try to open a browser itself
     with ExitStack() as stack:
+        on_stage(f"starting the Rerun web viewer on {len(rrd_paths)} file(s)")
         stack.enter_context(_process(viewer_command(rrd_paths, web_port, grpc_port), env=env))
         _wait_http(f"http://127.0.0.1:{web_port}/", 30)
+        on_stage("starting headless Chromium")
         profile = stack.enter_context(tempfile.TemporaryDirectory(prefix="flexilc-chromium-"))
         stack.enter_context(_process([
             chromium, "--headless=new", "--no-sandbox", "--disable-gpu-sandbox", "--use-angle=swiftshader",
@@ -176,9 +199,12 @@ def _screenshot(rrd_paths: Sequence[Path], out_png: Path, width: int, height: in
         tools.call("Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1, mobile=False)
         tools.call("Page.enable")
         tools.call("Page.navigate", url=viewer_url(web_port, grpc_port))
+        on_stage(f"loading the recordings; the picture is taken once it is unchanged for {settle_s:.0f} s "
+                 f"(at most {timeout_s:.0f} s)")
         png, last, stable_since = b"", b"", None
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
+        start = time.monotonic()
+        reported = start
+        while time.monotonic() < start + timeout_s:
             time.sleep(1.0)
             png = base64.b64decode(tools.call("Page.captureScreenshot", format="png")["data"])
             if png == last:
@@ -187,6 +213,12 @@ def _screenshot(rrd_paths: Sequence[Path], out_png: Path, width: int, height: in
                     break
             else:
                 last, stable_since = png, None
+            if time.monotonic() - reported >= PROGRESS_EVERY_S:
+                reported = time.monotonic()
+                on_stage(f"still loading after {reported - start:.0f} s "
+                         f"({'unchanged' if stable_since else 'changing'})")
+        else:
+            on_stage(f"the picture still changed after {timeout_s:.0f} s; keeping the last one")
         out_png.parent.mkdir(parents=True, exist_ok=True)
         out_png.write_bytes(png)
     return out_png

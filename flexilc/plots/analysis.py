@@ -8,7 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from flexilc.analysis.result import AnalysisResult
-from flexilc.plots.common import STYLE, save
+from flexilc.plots.common import STYLE, log_y, save, trial_axis
 
 
 def frequency_map_figure(result: AnalysisResult, out_dir: Path) -> list[str]:
@@ -41,8 +41,9 @@ def predicted_vs_simulated_figure(result: AnalysisResult, out_dir: Path) -> list
         fig, ax = plt.subplots(figsize=(6, 3.6), layout="constrained")
         ax.semilogy(np.arange(1, len(pred) + 1), pred, "o-", ms=3, label="lifted linear model (predicted)")
         ax.semilogy(np.arange(1, len(sim) + 1), sim, "x--", ms=4, label="nonlinear simulation")
-        ax.set_xlabel("trial k")
+        trial_axis(ax)
         ax.set_ylabel("‖e_q,k‖₂ over the trial (rad)")
+        log_y(ax)
         ax.set_title(f"{result.learner}: error norm per trial, nominal plant")
         ax.legend()
         return save(fig, out_dir, "predicted_vs_simulated")

@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 
 from flexilc.io.schema import COLLECTED_SUMMARY, JOBS, read_table
-from flexilc.plots.common import STYLE, save
+from flexilc.plots.common import STYLE, log_y, save, scenarios_text, trial_axis
 
 
 def render_sweep(jobs_file: Path, summary_file: Path, swept: list[str], out_dir: Path) -> list[str]:
@@ -47,7 +47,8 @@ def final_error_figure(jobs: pd.DataFrame, key: str, out_dir: Path) -> list[str]
             ax.set_xticks(range(len(levels)), [str(v) for v in levels], rotation=30 if len(levels) > 4 else 0)
         ax.set_xlabel(key)
         ax.set_ylabel("max|e_q| at the last trial, worst joint (rad)")
-        ax.set_title(f"final error against {key}")
+        log_y(ax)
+        ax.set_title(f"final error against {key} — {scenarios_text(jobs.scenario.dropna())}")
         ax.legend(loc="best")
         return save(fig, out_dir, f"final_error_vs_{key.replace('/', '-')}")
 
@@ -64,9 +65,11 @@ def convergence_by_learner(summary: pd.DataFrame, out_dir: Path) -> list[str]:
             ax.fill_between(k, by_trial.min().loc[k], by_trial.max().loc[k], color=f"C{i}", alpha=0.2, lw=0)
             ax.semilogy(k, by_trial.median().loc[k], "-o", color=f"C{i}", ms=2.5,
                         label=f"{learner} ({_jobs(group.job.nunique())})")
-        ax.set_xlabel("trial k")
+        trial_axis(ax)
         ax.set_ylabel("max|e_q|, worst joint (rad)")
-        ax.set_title("convergence by learner: median over jobs, band from lowest to highest")
+        log_y(ax)
+        ax.set_title(f"convergence by learner — {scenarios_text(summary.scenario.dropna())}\n"
+                     "median over jobs, band from lowest to highest")
         ax.legend(loc="best")
         return save(fig, out_dir, "convergence_by_learner")
 

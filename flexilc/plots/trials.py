@@ -8,11 +8,12 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 
 from flexilc.io.runs import SavedRun
-from flexilc.plots.common import STYLE, save
+from flexilc.plots.common import STYLE, log_y, save, trial_axis
 
 
 def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, stem: str) -> list[str]:
-    """Rows: joints; columns: runs (e.g. first and third order). Shared y-scale per row."""
+    """Rows: joints; columns: runs (e.g. first and third order). Shared y-scale per row. Each run shows
+    the ``trials`` it kept and its last trial, whichever number that is."""
     n_joints = int(runs[0].summary.joint.max())
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(n_joints, len(runs), figsize=(4.2 * len(runs), 2.6 * n_joints),
@@ -21,7 +22,7 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
         for c, run in enumerate(runs):
             df = run.errors
             present = set(df.trial.unique())  # output.histories=last keeps the last trial only
-            shown = [k for k in trials if k in present] or [int(df.trial.max())]
+            shown = sorted({k for k in trials if k in present} | {int(df.trial.max())})
             for r in range(n_joints):
                 ax = axes[r, c]
                 for idx, k in enumerate(shown):
@@ -54,15 +55,18 @@ def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[s
         axes[0].set_ylabel("max over t of |e_q| (rad)")
         axes[1].set_ylabel("RMS over t of e_q (rad)")
         for ax in axes:
-            ax.set_xlabel("trial k")
-        fig.suptitle(f"convergence — {runs[0].scenario}")
+            trial_axis(ax)
+            log_y(ax)
+        fig.suptitle(f"convergence of {', '.join(run.learner for run in runs)} — scenario {runs[0].scenario}")
         fig.legend(loc="outside right upper")
         return save(fig, out_dir, stem)
 
 
 def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path) -> list[str]:
-    """Per scenario and family (learners compared on one figure): both figures. Learners in no
-    family get figures of their own. Returns the written file names."""
+    """Per scenario and family (learners compared on one figure): both figures, named
+    ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``. A learner in no family,
+    or the only one of its family among ``runs`` (a single run), gets figures named after it
+    (``errors_nominal_first_order``). Returns the written file names."""
     files = []
     by_scenario: dict[str, dict[str, SavedRun]] = {}
     for run in runs:
@@ -74,6 +78,7 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
         for name, group in groups.items():
             if not group:
                 continue
+            name = name if len(group) > 1 else group[0].learner  # one learner of a family: named after it
             with_errors = [run for run in group if run.histories != "summary"]
             if with_errors:
                 files += error_time_figure(with_errors, trials, out_dir, f"errors_{scenario}_{name}")

@@ -35,6 +35,7 @@ from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
 from flexilc.io.runinfo import RUN_FILE, read_run_info
 from flexilc.io.runs import KINDS, check_run
 from flexilc.io.schema import read_table
+from flexilc.text_table import aligned
 
 OUT_DIR = "collected"
 RUN_KEYS = ("learner", "scenario", "seed")
@@ -226,6 +227,7 @@ class Collected:
     swept: list[str]
     files: dict[str, int]  # file name -> rows
     figures: list[str] = field(default_factory=list)
+    recording: Path | None = None  # sweep.rrd (flexilc.io.sweep_recording), when a job was readable
 
 
 def collect(sweep_dir: Path, histories: bool = False, out_dir: Path | None = None, figures: bool = True) -> Collected:
@@ -242,6 +244,13 @@ def collect(sweep_dir: Path, histories: bool = False, out_dir: Path | None = Non
         if histories:
             files[ERRORS_FILE] = _stream(jobs, table, ERRORS_FILE, out / ERRORS_FILE)
     result = Collected(out_dir=out, jobs=jobs, swept=swept, files=files)
+    if SUMMARY_FILE in files:
+        from flexilc.io.sweep_recording import SWEEP_RRD, write_sweep_recording
+
+        summary = pq.read_table(out / SUMMARY_FILE, columns=["job", "trial", "joint", "max_abs_e_q", "rms_e_q"])
+        result.recording = write_sweep_recording(
+            out / SWEEP_RRD, table.to_pandas(), summary.to_pandas(), swept,
+            f"sweep {Path(sweep_dir).resolve().name}: {len(jobs)} jobs ({status_counts(jobs)})")
     if figures and SUMMARY_FILE in files:
         from flexilc.plots.sweep import render_sweep
 
@@ -254,6 +263,33 @@ def status_counts(jobs: list[Job]) -> str:
     counts = Counter(j.status for j in jobs)
     order = sorted(counts, key=lambda s: (s != "complete", -counts[s], s))
     return ", ".join(f"{counts[s]} {s}" for s in order)
+
+
+def final_error_lines(jobs: list[Job], swept: list[str]) -> list[str]:
+    """The table ``flexilc collect`` prints: per value of each swept key, the median and the range of
+    ``final_max_abs_e_q`` (worst joint, last trial, rad) over the complete jobs with that value (that
+    is, over the other keys), and how many of its jobs did not complete. Nothing when no key is swept.
+
+    Parameters
+    ----------
+    jobs : list of Job
+        The sweep's jobs (:func:`scan_jobs`), as in jobs.parquet (:func:`jobs_table`).
+    swept : list of str
+        The swept keys.
+    """
+    if not swept:
+        return []
+    df = jobs_table(jobs, swept).to_pandas()
+    rows = []
+    for key in swept:
+        for value, group in df.groupby(key, sort=True, dropna=False):
+            done = group[(group.status == "complete") & group.final_max_abs_e_q.notna()].final_max_abs_e_q
+            other = len(group) - len(done)
+            median = f"{done.median():.4g}" if len(done) else "-"
+            spread = f"{done.min():.4g} – {done.max():.4g}" if len(done) > 1 else ""
+            rows.append((f"{key}={value}", str(len(done)), median, spread, f"{other} not complete" if other else ""))
+    return ["final max|e_q| (rad, worst joint, last trial) of the complete jobs: median and range over the "
+            "other keys", *aligned([("swept value", "jobs", "median", "range", ""), *rows], right=(1, 2))]
 
 
 def incomplete_line(job: Job) -> str:

@@ -217,5 +217,5 @@ def test_figures_follow_the_output_level(tmp_path, level, errors_figure):
     res = flexilc("figures", str(run), "--out", str(tmp_path / "fig"))
     assert res.returncode == 0, res.stderr
     names = {p.name for p in (tmp_path / "fig").iterdir()}
-    assert "convergence_nominal_paper.png" in names  # first_order is in the `paper` family of conf/reproduce.yaml
-    assert ("errors_nominal_paper.png" in names) == errors_figure
+    assert "convergence_nominal_first_order.png" in names  # the only one of its family: named after it
+    assert ("errors_nominal_first_order.png" in names) == errors_figure

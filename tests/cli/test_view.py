@@ -1,8 +1,12 @@
-"""`flexilc view` on a sweep: every job's recording, each its own recording, in one viewer."""
+"""`flexilc view` on a sweep: every job's recording, each its own recording, in one viewer, after the
+sweep's comparison once collected; and the Rerun CLI of flexilc's own environment, on PATH or not."""
 
 import os
 import subprocess
+import sys
+from pathlib import Path
 
+import pytest
 from rerun.chunk import RrdReader
 
 from flexilc.cli.view import recordings
@@ -25,6 +29,32 @@ def test_a_four_job_sweep_opens_as_four_recordings(tmp_path):
                          env={k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")})
     assert out.returncode == 0 and "4 recording(s)" in out.stdout
     assert all(str(p) in out.stdout for p in rrds)
+    assert "`flexilc collect" in out.stderr  # the comparison of the jobs is one command away
+    assert subprocess.run(["flexilc", "collect", str(sweep), "--no-figures"], capture_output=True,
+                          timeout=300).returncode == 0
+    assert recordings([sweep]) == [sweep / "collected" / "sweep.rrd", *rrds]  # the comparison first
+
+
+def test_the_viewer_of_flexilcs_environment_is_used_when_its_bin_is_not_on_path(tmp_path):
+    """`/path/to/env/bin/flexilc view` with that bin dir off PATH (an environment not activated, pipx)
+    still verifies a recording with its own Rerun CLI: a cut file is refused, not waved through."""
+    flexilc = Path(sys.executable).parent / "flexilc"
+    if not flexilc.exists():
+        pytest.skip(f"no flexilc script beside {sys.executable}")
+    run = tmp_path / "run"
+    res = subprocess.run(["flexilc", "run", "trials=1", "output.progress=never", f"hydra.run.dir={run}"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    data = (run / "run.rrd").read_bytes()
+    (tmp_path / "cut.rrd").write_bytes(data[: len(data) // 2])
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    env["PATH"] = os.defpath  # neither the environment's bin nor a shim that would find rerun
+    assert subprocess.run(["sh", "-c", "command -v rerun"], env=env, capture_output=True).returncode != 0
+    res = subprocess.run([str(flexilc), "view", str(tmp_path / "cut.rrd")], capture_output=True, text=True,
+                         timeout=120, env=env)
+    assert res.returncode == 2 and "not a complete Rerun recording" in res.stderr, (res.stdout, res.stderr)
+    res = subprocess.run([str(flexilc), "view", str(run)], capture_output=True, text=True, timeout=120, env=env)
+    assert res.returncode == 0 and "no display here" in res.stdout, res.stderr
 
 
 def test_view_refuses_a_path_without_recordings(tmp_path):

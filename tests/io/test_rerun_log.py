@@ -6,7 +6,7 @@ from rerun.chunk import RrdReader
 
 from flexilc.driver import run_trials
 from flexilc.io.parquet import read_errors, read_summary, write_history
-from flexilc.io.rerun_log import TRIAL_SERIES, trial_colors, trial_path, write_recording
+from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors, trial_path, write_recording
 from tests.conftest import setup_for
 
 
@@ -28,6 +28,11 @@ def read_series(path):
         prev = out.get(ent)
         out[ent] = (idx, values) if prev is None else (np.concatenate([prev[0], idx]), np.vstack([prev[1], values]))
     return out
+
+
+def rgb(packed):
+    """0xRRGGBBAA -> [r, g, b]."""
+    return [(packed >> 24) & 255, (packed >> 16) & 255, (packed >> 8) & 255]
 
 
 def test_rrd_series_equal_the_parquet_values(tmp_path):
@@ -70,9 +75,8 @@ def test_series_carry_the_trial_in_name_and_colour(tmp_path):
             colors[ent] = rb.column("SeriesLines:colors").to_pylist()[0][0]
     assert names == {f"trials/e_q/joint_1/00{k}": f"trial {k} · joint 1" for k in (1, 2, 3)}
     expected = trial_colors(3)
-    for k in (1, 2, 3):  # 0xRRGGBBAA, viridis from dark blue to yellow
-        c = colors[f"trials/e_q/joint_1/00{k}"]
-        assert [(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255] == expected[k - 1].tolist()
+    for k in (1, 2, 3):  # viridis from dark blue to yellow
+        assert rgb(colors[f"trials/e_q/joint_1/00{k}"]) == expected[k - 1].tolist()
     assert expected[0, 2] > expected[0, 1] and expected[2, 0] > 200 and expected[2, 1] > 200
 
 
@@ -97,8 +101,33 @@ def test_every_blueprint_view_matches_logged_entities(tmp_path):
     entities = {c.entity_path for c in RrdReader(path).stream()}
     origins = [v["ViewBlueprint:space_origin"][0] for v in blueprint_views(path).values()
                if "ViewBlueprint:space_origin" in v]
-    assert len(origins) == 6 + 4 + 2 + 4 + 4  # the errors, inputs, tracking, rates and step tabs
+    assert len(origins) == 6 + 4 + 2 + 4 + 4 + 5  # the errors, inputs, tracking, rates and step tabs, and
+    assert origins.count(f"/{RUN_LABEL}") == 5     # in each tab the line naming the run
     for origin in origins:
         assert any(e == origin or e.startswith(origin + "/") for e in entities), origin
     queries = [q for v in blueprint_views(path).values() for q in v.get("ViewContents:query", [])]
     assert queries and all(q.startswith("$origin/**") or "*" not in q for q in queries), queries
+
+
+def test_per_trial_bars_are_digits_of_accuracy_in_the_trials_colours_and_the_run_is_named(tmp_path):
+    s = setup_for()
+    h = run_trials(s.loop, s.learner, s.scenario, 3, 0)
+    run_dir = tmp_path / "7_learner=third_order"  # a sweep job's directory
+    run_dir.mkdir()
+    path = write_recording(run_dir, h, s.keys)
+    bars, text = {}, None
+    for chunk in RrdReader(path).stream():
+        rb = chunk.to_record_batch()
+        ent = chunk.entity_path.lstrip("/")
+        if ent.startswith("per_trial/digits_max_abs_e_q/joint_2/"):
+            bars[ent] = (rb.column("BarChart:abscissa").to_pylist()[0][0]["buffer"],
+                         rb.column("BarChart:values").to_pylist()[0][0]["buffer"],
+                         rgb(rb.column("BarChart:color").to_pylist()[0][0]))
+        if ent == RUN_LABEL:
+            text = rb.column("TextDocument:text").to_pylist()[0][0]
+    digits = -np.log10(h.max_abs("e_q")[:, 1])  # taller is a smaller error
+    colors = trial_colors(3)
+    assert bars == {f"per_trial/digits_max_abs_e_q/joint_2/00{k}": ([k], [digits[k - 1]], colors[k - 1].tolist())
+                    for k in (1, 2, 3)}
+    assert text == f"**{run_name(s.keys, run_dir)}**" and "7_learner=third_order" in text
+    assert run_name(s.keys, run_dir).startswith(f"{s.keys['learner']} · {s.keys['scenario']} · seed {s.keys['seed']}")

@@ -1,8 +1,9 @@
-"""The default blueprint in the real Rerun web viewer, rendered by headless Chromium.
+"""The default blueprints in the real Rerun web viewer, rendered by headless Chromium.
 
-Each view of the "errors" tab must draw data the moment the recording opens, told from the
-screenshot's pixels: a view draws data when enough of its interior is saturated colour (the
-viridis trial curves, the blue bars); an empty view is white and grey.
+Each view of a run's "errors" tab and of a sweep's comparison must draw data the moment the
+recording opens, told from the screenshot's pixels: a view draws data when enough of its interior
+is saturated colour (the viridis trial curves and bars, the jobs' lines); an empty view is white
+and grey. The line naming the run, and the sweep's table of jobs, are dark text on white.
 """
 
 import io
@@ -13,22 +14,30 @@ from PIL import Image
 
 from flexilc.driver import run_trials
 from flexilc.io import rerun_log, webview
-from flexilc.io.rerun_log import write_recording
+from flexilc.io.rerun_log import RUN_LABEL_SHARE, write_recording
+from flexilc.io.sweep_recording import write_sweep_recording
 from tests.conftest import setup_for
+from tests.io.test_sweep_recording import SWEPT, sweep_tables
 
 pytest.importorskip("websocket", reason="websocket-client (the test extra) is not installed")
 if webview.find_chromium() is None:
     pytest.skip("no Chromium on this machine (Debian's chromium package)", allow_module_level=True)
 
+pytestmark = pytest.mark.e2e  # a real browser
+
 W, H = 960, 600
 TOP, BOTTOM = 0.09, 0.05  # the viewer's top bar with the tab bar, and the time panel (fractions of H)
+TOP_BAR = 0.05  # the top bar alone (a sweep's recording has no tabs)
 
 
 def view_regions():
-    """Interior (x0, y0, x1, y1) px of the errors tab's views: per joint column, e_q above two bar charts."""
+    """Interior (x0, y0, x1, y1) px of the errors tab's views: the line naming the run above, per joint
+    column, e_q above two bar charts."""
     y0, y1 = TOP * H, (1 - BOTTOM) * H
+    label = y0 + (y1 - y0) / (1 + RUN_LABEL_SHARE)
+    out = {"run": (0, y0, W / 2, label)}
+    y0 = label
     split = y0 + 0.6 * (y1 - y0)
-    out = {}
     for j in (1, 2):
         x0, x1 = (j - 1) * W / 2, j * W / 2
         out[f"e_q{j}"] = (x0, y0, x1, split)
@@ -46,18 +55,39 @@ def coloured_fraction(img, box, margin=0.12):
     return float(np.mean((mx > 60) & ((mx - mn) / np.maximum(mx, 1) > 0.35)))
 
 
-def shoot(tmp_path):
-    s = setup_for("learner=third_order")
-    path = write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 5, 0), s.keys)
-    png = webview.screenshot([path], tmp_path / "shot.png", width=W, height=H)
+def dark_fraction(img, box):
+    """Share of dark (text) pixels inside ``box``."""
+    x0, y0, x1, y1 = map(int, box)
+    return float(np.mean(img[y0:y1, x0:x1].max(axis=2) < 110))
+
+
+def shoot(rrd, **kw):
+    png = webview.screenshot([rrd], rrd.with_suffix(".png"), width=W, height=H, **kw)
     return np.asarray(Image.open(io.BytesIO(png.read_bytes())).convert("RGB"))
 
 
-def test_every_view_of_the_default_blueprint_draws_data(tmp_path):
-    img = shoot(tmp_path)
+def run_recording(tmp_path):
+    s = setup_for("learner=third_order")
+    return write_recording(tmp_path, run_trials(s.loop, s.learner, s.scenario, 5, 0), s.keys)
+
+
+def test_every_view_of_the_default_blueprints_draws_data(tmp_path):
+    stages = []
+    img = shoot(run_recording(tmp_path), on_stage=stages.append)
     assert img.shape == (H, W, 3)
-    fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items()}
+    fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items() if name != "run"}
     assert all(f > 0.01 for f in fractions.values()), fractions
+    assert dark_fraction(img, view_regions()["run"]) > 0.005  # the run is named on screen
+    assert stages[:3] == ["starting the Rerun web viewer on 1 file(s)", "starting headless Chromium",
+                          "loading the recordings; the picture is taken once it is unchanged for 6 s (at most 120 s)"]
+    jobs, summary = sweep_tables()
+    img = shoot(write_sweep_recording(tmp_path / "sweep.rrd", jobs, summary, SWEPT, "sweep s: 3 jobs"))
+    y0, y1 = TOP_BAR * H, (1 - BOTTOM) * H
+    split, right = (y0 + y1) / 2, 0.6 * W
+    fractions = {"max": coloured_fraction(img, (0, y0, right, split)),
+                 "rms": coloured_fraction(img, (0, split, right, y1))}
+    assert all(f > 0.005 for f in fractions.values()), fractions  # each job's line, on the trial timeline
+    assert dark_fraction(img, (right, y0, W, y1)) > 0.005  # the table of the jobs
 
 
 def test_the_check_fails_for_the_old_wildcard_filter(tmp_path, monkeypatch):
@@ -66,7 +96,7 @@ def test_the_check_fails_for_the_old_wildcard_filter(tmp_path, monkeypatch):
         return rerun_log.rrb.TimeSeriesView(name=name, origin=origin, contents="$origin/*/e_q")
 
     monkeypatch.setattr(rerun_log, "_series_view", old_filter)
-    img = shoot(tmp_path)
+    img = shoot(run_recording(tmp_path))
     fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items()}
     assert fractions["e_q1"] < 0.002 and fractions["e_q2"] < 0.002, fractions
     assert fractions["max1"] > 0.01, fractions  # the bar charts still draw: the check is per view

@@ -3,8 +3,11 @@
 import subprocess
 
 import pandas as pd
+import pytest
 
 from tests.cli.test_interruption import start, status, wait_for
+
+pytestmark = pytest.mark.e2e  # real sweeps in child processes
 
 
 def collect(*args):
@@ -27,6 +30,10 @@ def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path
     assert lines[1].startswith("flexilc: job 2 not started: the sweep ended before this job started (learner=pd_q_first trials=3")
     jobs = pd.read_parquet(sweep / "collected" / "jobs.parquet")
     assert list(jobs.status) == ["complete", "running", "not started"] and list(jobs.trials) == [3, 2000, 3]
+    table = [line.split() for line in res.stdout.splitlines()[1:-1]]  # per swept value, after its heading
+    assert table == [["swept", "value", "jobs", "median", "range"],
+                     ["trials=3", "1", f"{jobs.final_max_abs_e_q[0]:.4g}", "1", "not", "complete"],
+                     ["trials=2000", "0", "-", "1", "not", "complete"]]
     summary = pd.read_parquet(sweep / "collected" / "summary.parquet")
     assert set(summary.job) == {0} and len(summary) == 3 * 2
 
@@ -39,6 +46,12 @@ def test_histories_are_merged_on_request_with_the_swept_columns(tmp_path):
     assert res.returncode == 0, res.stderr
     res = collect(sweep, "--histories", "--no-figures")
     assert res.returncode == 0, res.stderr
+    jobs = pd.read_parquet(sweep / "collected" / "jobs.parquet")
+    lines = res.stdout.splitlines()
+    assert lines[0].startswith("final max|e_q| (rad, worst joint, last trial) of the complete jobs: median and range")
+    assert [line.split() for line in lines[2:4]] == [[f"sim.dt={dt}", "1", f"{e:.4g}"] for dt, e in
+                                                     sorted(zip(jobs["sim.dt"], jobs.final_max_abs_e_q, strict=True))]
+    assert (sweep / "collected" / "sweep.rrd").exists() and "sweep.rrd (`flexilc view" in lines[-1]
     errors = pd.read_parquet(sweep / "collected" / "errors.parquet")
     assert errors["sim.dt"].dtype == float and set(errors.trial) == {2}  # `last` keeps the last trial
     for dt, job in errors.groupby("sim.dt"):
