@@ -215,8 +215,8 @@ def _screenshot(rrd_paths: Sequence[Path], out_png: Path, width: int, height: in
                 last, stable_since = png, None
             if time.monotonic() - reported >= PROGRESS_EVERY_S:
                 reported = time.monotonic()
-                on_stage(f"still loading after {reported - start:.0f} s "
-                         f"({'unchanged' if stable_since else 'changing'})")
+                on_stage("still loading: the picture "
+                         + (f"is unchanged for {reported - stable_since:.0f} s" if stable_since else "still changes"))
         else:
             on_stage(f"the picture still changed after {timeout_s:.0f} s; keeping the last one")
         out_png.parent.mkdir(parents=True, exist_ok=True)
