@@ -27,9 +27,10 @@ Layout
     follows the cursor, so a reviewer steps through the trials one at a time.
 
 The default blueprint opens on the ``time`` timeline in the tab "errors": one column per joint,
-e_qj of every trial above the per-trial bar charts of that joint, under the line naming the run. Further tabs: "inputs" (v and
-u), "tracking" (q of every trial against q_d), "rates" (e_dq, e_ddq), and "step", whose views
-are on the ``trial`` timeline (switch the time panel to ``trial`` and step with the arrow keys).
+e_qj of every trial above the per-trial bar charts of that joint, under the line naming the run.
+Further tabs: "inputs" (v and u), "tracking" (q of every trial against q_d), "rates" (e_dq,
+e_ddq), and "step", whose views are on the ``trial`` timeline (switch the time panel to
+``trial`` and step with the arrow keys).
 
 An explicit :class:`rerun.RecordingStream` is used (no global Rerun state), so writing
 works inside launcher worker processes. Each recording has its own recording id, so that

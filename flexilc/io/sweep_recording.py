@@ -32,6 +32,7 @@ import rerun.blueprint as rrb
 from matplotlib import colormaps
 
 from flexilc.io.atomic import AtomicFile
+from flexilc.io.rerun_log import finish, rerun_writing
 from flexilc.text_table import aligned
 
 SWEEP_RRD = "sweep.rrd"
@@ -82,7 +83,8 @@ def blueprint(n_jobs: int, sources: bool = False) -> rrb.Blueprint:
 
 def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame, swept: list[str],
                           title: str) -> Path:
-    """Write sweep.rrd at ``path`` (under a temporary name until complete) and return ``path``.
+    """Write sweep.rrd at ``path`` (under a temporary name until complete) and return ``path``; a
+    failed write raises :class:`~flexilc.errors.OutputError` naming it (:func:`~flexilc.io.rerun_log.finish`).
 
     Parameters
     ----------
@@ -101,7 +103,8 @@ def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame,
     rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
     width = len(str(len(jobs)))
     try:
-        rec.save(file.tmp, default_blueprint=blueprint(len(jobs)))
+        with rerun_writing(file):
+            rec.save(file.tmp, default_blueprint=blueprint(len(jobs)))
         rec.send_recording_name(title)
         rec.log("jobs", rr.TextDocument(jobs_text(jobs, swept, title), media_type=rr.MediaType.TEXT), static=True)
         worst = summary.groupby(["job", "trial"], observed=True)[list(METRICS)].max().reset_index()
@@ -116,9 +119,7 @@ def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame,
                 with np.errstate(divide="ignore"):
                     log10 = np.maximum(np.log10(rows[metric].to_numpy(dtype=float)), -16.0)
                 rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=log10))
-        rec.flush()
-        rec.disconnect()
-        return file.commit()
+        return finish(rec, file, footer=True)
     except BaseException:
         rec.disconnect()
         file.discard()
