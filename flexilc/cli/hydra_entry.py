@@ -34,13 +34,13 @@ EXIT_DIVERGED = 3
 EXIT_INTERRUPTED = 130
 
 
-#: Hydra's and OmegaConf's wording -> flexilc's: the advice to add a missing key with ``+`` (the schema
-#: refuses it: a second failure) and OmegaConf's node details go; a key the schema lacks is "unknown".
+#: Hydra's and OmegaConf's wording -> flexilc's: a key the schema lacks is "unknown", without Hydra's advice
+#: to add it with ``+`` (the schema refuses that too: a second failure; the advice stays where it works,
+#: adding a key to a dict such as scenario.plant_factors), and OmegaConf's node details go.
 _REWORDED = [
-    (re.compile(r"Could not override '([^']+)'\.?(?: To append to your config use \+\S+?)?:? Key '[^']+' not in '[^']+'"),
+    (re.compile(r"Could not override '([^']+)'\.?(?: To append to your config use \+.*?)?:? Key '[^']+' not in '[^']+'"),
      r"unknown config key \1"),
-    (re.compile(r"\.? To append to your config use \+\S+?(?::|$)"), ":"),
-    (re.compile(r" full_key: \S+(?: reference_type=\S+)?(?: object_type=\S+)?"), ""),
+    (re.compile(r" full_key: \S+(?: reference_type=.+?)? object_type=\S+"), ""),
 ]
 _MISSING_OPTION = re.compile(r"Could not find '([^']+)/([^'/]+)' Available options in '[^']+':((?: \S+)*)")
 

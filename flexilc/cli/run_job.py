@@ -65,14 +65,14 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ru
     return outcome, info
 
 
-def check_job(cfg: DictConfig, plants: dict) -> None:
+def check_job(cfg: DictConfig, cache: dict) -> None:
     """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
     check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`,
-    the plant kept in ``plants``) and the outputs' (``output.histories``, ``output.progress``)."""
+    with its ``cache``) and the outputs' (``output.histories``, ``output.progress``)."""
     from flexilc.config.build import check_run
     from flexilc.io.parquet import check_histories
 
-    check_run(cfg, plants)
+    check_run(cfg, cache)
     check_histories(cfg.output.histories)
     check_mode(cfg.output.progress)
 

@@ -16,6 +16,7 @@ import typing
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
 from flexilc.config.schema import Config, LearnerConfig
 from flexilc.errors import ConfigError
@@ -226,24 +227,22 @@ def _checked_grid(cfg) -> TimeGrid:
     return TimeGrid(dt=cfg.sim.dt, T=cfg.sim.T)
 
 
-def check_step(loop: ClosedLoop) -> None:
-    """Refuse a ``sim.dt`` at which RK4 turns a decaying mode of ``loop`` into a growing one (the
-    run would "diverge" in trial 1 on a stable loop), with the limit and, for a step given in ms,
-    the value in seconds."""
-    from flexilc.analysis.rk4_limit import loop_step_limit
-
-    dt = loop.grid.dt
-    limit, fastest = loop_step_limit(loop)
-    if dt > limit:
-        meant = f"; sim.dt is in seconds: did you mean {dt / 1000:g}?" if dt / 1000 <= limit else ""
-        raise ConfigError(f"sim.dt = {dt:g} s is beyond the RK4 stability limit of this closed loop, {limit:.3g} s "
+def check_step(loop: ClosedLoop, limit: tuple[float, float]) -> None:
+    """Refuse a ``sim.dt`` at which RK4 turns a decaying mode of ``loop`` into a growing one (the run
+    would "diverge" in trial 1 on a stable loop), with the limit and, for a step given in ms, the value
+    in seconds. ``limit``: the loop's (largest stable step, s; fastest mode, rad/s), see
+    :func:`flexilc.analysis.rk4_limit.loop_step_limit`."""
+    dt, (largest, fastest) = loop.grid.dt, limit
+    if dt > largest:
+        meant = f"; sim.dt is in seconds: did you mean {dt / 1000:g}?" if dt / 1000 <= largest else ""
+        raise ConfigError(f"sim.dt = {dt:g} s is beyond the RK4 stability limit of this closed loop, {largest:.3g} s "
                           f"(its fastest mode is {fastest:.4g} rad/s){meant}")
 
 
-def _parts(cfg, grid: TimeGrid, plant, feedforward: bool) -> dict:
+def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop_step_limit) -> dict:
     """Check every value that needs the plant and build the run's parts on ``plant``: the nominal and
     true closed loops, the learner, the scenario and the warnings (``feedforward=False`` leaves out
-    the gravity feed-forward, which only running needs)."""
+    the gravity feed-forward, which only running needs; ``step_limit(loop)`` gives the RK4 limit)."""
     n = plant.n_joints
     check_memory(run_estimate(STREAMED_TRIALS, grid.n_samples, n), budget_bytes(cfg.sim.memory_budget_gb),
                  f"a run streaming trials of {grid.n_samples} samples × {n} joints", "raise sim.dt or shorten sim.T")
@@ -264,7 +263,7 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool) -> dict:
     for key in ("q0", "q_final"):  # after ClosedLoop has checked sim.q_bound itself
         check_radians(getattr(reference, key), cfg.sim.q_bound, f"reference.{key}")
     check_radians(reference.sample(grid.t)[0], cfg.sim.q_bound, "reference.amplitude: q_d(t)")
-    check_step(loop)
+    check_step(loop, step_limit(loop))
     learner, ignored = build_learner(cfg.learner, nominal)
     notes = [ignored] if ignored else []
     residual = getattr(learner, "eq9_residual", np.zeros(1))
@@ -277,20 +276,28 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool) -> dict:
 def build_run(cfg) -> Experiment:
     """Build and check everything in a composed run config."""
     grid = _checked_grid(cfg)
-    parts = _parts(cfg, grid, build_plant(cfg.plant), feedforward=True)
+    parts = _parts(cfg, grid, build_plant(cfg.plant))
     return Experiment(**parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,
                       memory_budget_gb=cfg.sim.memory_budget_gb)
 
 
-def check_run(cfg, plants: dict) -> None:
+def check_run(cfg, cache: dict) -> None:
     """Every check of :func:`build_run`, cheaply, for the jobs of a sweep before the first one starts.
 
-    The plant is built once per distinct plant config and kept in ``plants`` (the caller's, one
-    per sweep; a URDF arm takes about a second to load), and the gravity feed-forward, which no
-    check needs, is left out. Raises ConfigError as :func:`build_run` would.
+    What does not change from job to job is computed once and kept in ``cache`` (the caller's, one
+    per sweep): the plant per distinct plant config (a URDF arm takes about a second to load) and
+    the RK4 step limit per distinct closed loop (plant, feedback, reference, plant factors, sim.T).
+    The gravity feed-forward, which no check needs, is left out. Raises ConfigError as
+    :func:`build_run` would.
     """
     grid = _checked_grid(cfg)
-    key = repr(_plain(cfg.plant))
-    if key not in plants:
-        plants[key] = build_plant(cfg.plant)
-    _parts(cfg, grid, plants[key], feedforward=False)
+    plant_key = repr(_plain(cfg.plant))
+    if plant_key not in cache:
+        cache[plant_key] = build_plant(cfg.plant)
+    loop_key = repr([plant_key, *(_plain(c) for c in (cfg.feedback, cfg.reference, cfg.scenario.plant_factors)), cfg.sim.T])
+
+    def step_limit(loop):
+        if loop_key not in cache:
+            cache[loop_key] = loop_step_limit(loop)
+        return cache[loop_key]
+    _parts(cfg, grid, cache[plant_key], feedforward=False, step_limit=step_limit)

@@ -58,8 +58,8 @@ class FlexilcSweeper(BasicSweeper):
                 groups[o.key_or_group] = bool(loader.get_group_options(o.key_or_group))
             return not groups[o.key_or_group]
 
-        composed: dict[tuple, Any] = {}
-        plants: dict = {}
+        composed: dict[tuple, JobConfigs] = {}
+        cache: dict = {}  # what check_job computes once per sweep (plants, RK4 step limits)
         for num, overrides in enumerate(jobs):
             parsed = parser.parse_overrides(list(overrides))
             choices = tuple(o.input_line for o in parsed if not plain_value(o))
@@ -67,13 +67,10 @@ class FlexilcSweeper(BasicSweeper):
                 cfg = loader.load_sweep_config(master_config=self.config, sweep_overrides=list(choices))
                 with open_dict(cfg):
                     del cfg["hydra"]  # a job's config, as the task function gets it
-                composed[choices] = cfg
-            cfg = copy.deepcopy(composed[choices])
-            for o in parsed:
-                if plain_value(o):
-                    _apply(cfg, o)
+                composed[choices] = JobConfigs(cfg)
+            cfg = composed[choices].job([o for o in parsed if plain_value(o)])
             try:
-                check_job(cfg, plants)
+                check_job(cfg, cache)
             except ConfigError as exc:
                 raise ConfigError(f"job {num} ({' '.join(overrides)}): {exc}") from None
 
@@ -87,12 +84,35 @@ class FlexilcSweeper(BasicSweeper):
                     print(line, file=sys.stderr)
 
 
+class JobConfigs:
+    """The config composed for one set of group choices, turned into each job's config in place: the keys
+    the previous job changed go back to their composed values, then the job's values are applied (a copy
+    of the whole config per job took longer than the checks). A run config holds no interpolation
+    outside its ``hydra`` node, so the composed values are kept as they read."""
+
+    def __init__(self, cfg):
+        self.cfg, self._composed, self._changed = cfg, {}, []
+
+    def job(self, values: list[Override]):
+        """The config of the job whose plain value overrides are ``values``."""
+        for key in self._changed:
+            OmegaConf.update(self.cfg, key, self._composed[key], merge=False)
+        self._changed = []
+        for o in values:
+            if o.key_or_group not in self._composed:
+                self._composed[o.key_or_group] = copy.deepcopy(OmegaConf.select(self.cfg, o.key_or_group))
+            self._changed.append(o.key_or_group)
+            _apply(self.cfg, o)
+        return self.cfg
+
+
 def _apply(cfg, o: Override) -> None:
-    """Apply one plain value override as Hydra's composition does (a key the schema lacks, a value of the
-    wrong type: Hydra's message, without its advice to add the key with ``+``, which the schema refuses)."""
+    """Apply one plain value override as Hydra's composition does, failing with Hydra's message (a key
+    the schema lacks, a value of the wrong type)."""
     try:
         OmegaConf.update(cfg, o.key_or_group, o.value(), merge=True)
     except (ConfigAttributeError, ConfigKeyError) as exc:
-        raise ConfigCompositionException(f"Could not override '{o.key_or_group}'") from exc
+        raise ConfigCompositionException(f"Could not override '{o.key_or_group}'.\n"
+                                         f"To append to your config use +{o.input_line}") from exc
     except OmegaConfBaseException as exc:
         raise ConfigCompositionException(f"Error merging override {o.input_line}") from exc

@@ -61,18 +61,34 @@ def test_every_job_is_checked_on_its_own_config(tmp_path, capsys):
     assert code == 2 and "job 2 (sim.T=3.0005" in err and "whole number of steps" in err, err
 
 
-def test_the_check_builds_each_distinct_plant_once(monkeypatch):
+def test_the_check_builds_each_distinct_plant_and_step_limit_once(monkeypatch):
     import flexilc.config.build as build
     from flexilc.config.compose import compose_config
-    built = []
-    original = build.build_plant
-    monkeypatch.setattr(build, "build_plant", lambda cfg: built.append(1) or original(cfg))
-    plants = {}
-    for overrides in (["seed=1"], ["seed=2"], ["plant.m1=0.6"]):
-        build.check_run(compose_config(overrides), plants)
-    assert len(built) == 2 and len(plants) == 2
+    calls = {"plant": 0, "limit": 0}
+    plant, limit = build.build_plant, build.loop_step_limit
+    monkeypatch.setattr(build, "build_plant", lambda cfg: calls.update(plant=calls["plant"] + 1) or plant(cfg))
+    monkeypatch.setattr(build, "loop_step_limit", lambda loop: calls.update(limit=calls["limit"] + 1) or limit(loop))
+    cache = {}
+    for overrides in (["seed=1"], ["seed=2", "learner=pd_q_first"], ["plant.m1=0.6"], ["sim.T=2.0"]):
+        build.check_run(compose_config(overrides), cache)
+    assert calls == {"plant": 2, "limit": 3}  # a new plant: both; a new horizon: new poses of q_d
     with pytest.raises(build.ConfigError, match="trials must be ≥ 1"):
-        build.check_run(compose_config(["trials=0"]), plants)
+        build.check_run(compose_config(["trials=0"]), cache)
+
+
+def test_each_jobs_config_is_the_one_hydra_composes():
+    """Jobs turned into one another in place (dict values merge, as in Hydra) end as composed from scratch."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from flexilc.config.compose import compose_config
+    from hydra_plugins.flexilc_sweeper.flexilc_sweeper import JobConfigs
+    parser = OverridesParser.create()
+    jobs = [["scenario.plant_factors={m2:1.5}", "seed=1"], ["scenario.plant_factors={}", "seed=2"],
+            ["learner.B=[0.3,0.1,0.0]", "seed=3"], ["scenario.plant_factors={m2:0.8}", "learner.B=[0.1,0.2,0.3]"]]
+    configs = JobConfigs(compose_config(["scenario=disturbance"]))  # plant_factors {m2: 1.2}
+    for job in jobs:
+        got = OmegaConf.to_container(configs.job(parser.parse_overrides(job)))
+        assert got == OmegaConf.to_container(compose_config(["scenario=disturbance", *job])), job
 
 
 def test_a_misspelt_key_or_option_stops_the_sweep(tmp_path, capsys):
