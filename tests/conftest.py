@@ -1,4 +1,4 @@
-import sys
+"""Fixtures shared by the test modules; helpers that are not fixtures live in tests/helpers."""
 
 import numpy as np
 import pytest
@@ -12,26 +12,7 @@ def default_setup():
     return Experiment.from_overrides()
 
 
-def setup_for(*overrides):
-    return Experiment.from_overrides(*overrides)
-
-
 @pytest.fixture
 def rng():
+    """A seeded generator: the same random cases on every run."""
     return np.random.default_rng(1234)
-
-
-def cli(capsys, *args):
-    """Run the console entry point ``flexilc args...`` in this process; (exit status, stderr)."""
-    from flexilc.cli.app import main
-
-    argv = sys.argv
-    sys.argv = ["flexilc", *map(str, args)]
-    try:
-        main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code or 0
-    finally:
-        sys.argv = argv
-    return code, capsys.readouterr().err

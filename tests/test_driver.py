@@ -2,7 +2,7 @@ import numpy as np
 
 from flexilc.driver import run_trials
 from flexilc.learners import NormOptimalILC
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def test_first_trial_runs_with_zero_input_and_learning_follows_eq7():

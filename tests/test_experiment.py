@@ -4,6 +4,7 @@ import re
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -17,6 +18,7 @@ def readme_python_example() -> str:
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
+@pytest.mark.e2e  # compared with `flexilc run` in a child process
 def test_readme_python_example_equals_the_cli(tmp_path, monkeypatch):
     code = readme_python_example()
     overrides = re.search(r"Experiment\.from_overrides\((.*?)\)", code, re.S).group(1)
@@ -35,8 +37,17 @@ def test_readme_python_example_equals_the_cli(tmp_path, monkeypatch):
     pd.testing.assert_frame_equal(history.frame(), cli, check_exact=True)
     saved = next(tmp_path.glob("outputs/*/errors.parquet"))
     pd.testing.assert_frame_equal(pd.read_parquet(saved), cli, check_exact=True)
-    assert result.verdict in {"converges monotonically", "converges asymptotically with transient growth",
-                              "does not converge"}
+    # pd_q_first on the nominal arm: the lifted trial map contracts (rho < 1) but its one-trial norm
+    # does not (||M_1||_2 > 1), so the error may grow before it decays; the verdict says so from these numbers
+    assert overrides[0] == "learner=pd_q_first", "the expected verdict below is pd_q_first's"
+    rho, bound = result.spectral_radius["value"], result.monotonic_bound["value"]
+    assert rho < 1 < bound and result.order == 1
+    assert result.verdict == "converges asymptotically with transient growth"
+    assert f"ρ = {rho:.4g} < 1 but ‖M‖₂ = {bound:.4g} ≥ 1" in result.reason
+    # the linear prediction follows the nonlinear trials, and both fall by two orders over the 10 trials
+    predicted, simulated = result.predicted_norm, result.simulated_norm
+    assert predicted[0] == simulated[0] and np.abs(predicted / simulated - 1).max() < 0.1
+    assert simulated[-1] < 0.01 * simulated[0]
     assert result.to_json()["learner"] == overrides[0].split("=")[1]
 
 

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from flexilc.experiment import Experiment
-from tests.conftest import cli
+from tests.helpers.cli import cli
 
 
 def log_frame(t, q, v, dq=None, ddq=None):

@@ -11,6 +11,7 @@ from flexilc.errors import ConfigError
 from flexilc.tune import load_spec, objective, tune
 
 
+@pytest.mark.e2e  # a real study, then its preset run by the console script
 def test_a_study_resumes_and_its_preset_reproduces_the_best_run(tmp_path):
     storage = f"sqlite:///{tmp_path / 'study.db'}"
     presets = tmp_path / "search" / "experiment"

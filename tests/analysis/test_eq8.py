@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from flexilc.analysis.eq8 import d_inv_e, eq8_sums
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def test_eq8_on_the_paper_laws_by_hand():

@@ -4,7 +4,7 @@ import numpy as np
 
 from flexilc.analysis.frequency import channel_response, convergence_factor, frequency_map, q_gain
 from flexilc.analysis.linearize import linearize, link_response
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def test_peak_and_band_edges_do_not_depend_on_the_grid():

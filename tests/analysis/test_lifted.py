@@ -5,7 +5,7 @@ import pytest
 
 from flexilc.analysis.lifted import LiftedModel, OneTrialMaps, lifted_model
 from flexilc.learners.higher_order import shift_lead
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def finite_difference_H(loop, learner, x0, v, h=1e-2):

@@ -3,6 +3,8 @@ import subprocess
 
 import pytest
 
+pytestmark = pytest.mark.e2e  # `flexilc analyze` in a child process
+
 
 @pytest.mark.parametrize("learner,verdict,scenario,progress", [
     ("first_order", "does not converge", "nominal", "auto"),

@@ -1,10 +1,17 @@
 """Arms beyond the paper's through `flexilc run`: the planar chain and the URDF UR5."""
 
+import json
 import subprocess
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from omegaconf import OmegaConf
+
+pytestmark = pytest.mark.e2e  # every test runs flexilc in a child process
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def run(out, *overrides):
@@ -39,8 +46,26 @@ def test_urdf_ur5_preset_learns(tmp_path):
     assert len(first) == 6 and np.all(third <= 0.5 * first), (first, third)
 
 
-def test_analyze_works_on_a_three_link_arm(tmp_path):
+def test_analyze_linearises_all_three_links(tmp_path):
     res = subprocess.run(["flexilc", "analyze", "experiment=planar_chain3", "trials=3", f"hydra.run.dir={tmp_path}"],
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr
-    assert "spectral radius" in res.stdout and (tmp_path / "analysis.json").exists()
+    out = json.loads((tmp_path / "analysis.json").read_text())
+    rho = out["spectral_radius"]["value"]
+    lead = out["spectral_radius"]["leading_eigenvalues"][0]
+    assert abs(complex(lead["re"], lead["im"])) == pytest.approx(rho, rel=1e-12)
+    assert f"spectral radius = {rho:.6g}," in res.stdout   # the number printed is the number written
+    # the lifted model of the three-link arm predicts its nonlinear trials: trial 1 is the trajectory it is
+    # linearised along (equal), trials 2-3 within 2 %, per joint
+    predicted, simulated = (np.array(out["trials"][f"{kind}_max_abs_e_q"]) for kind in ("predicted", "simulated"))
+    assert predicted.shape == simulated.shape == (3, 3)
+    np.testing.assert_array_equal(predicted[0], simulated[0])
+    assert out["trials"]["max_relative_gap"] < 0.02
+    # the frequency map's poses are the reference's start and end, as the preset writes them
+    reference = OmegaConf.load(ROOT / "experiments" / "planar_chain3.yaml").reference
+    poses = out["frequency_map"]["configurations"]
+    np.testing.assert_allclose(poses["start"]["q"], list(reference.q0), atol=1e-12)
+    np.testing.assert_allclose(poses["end"]["q"], list(reference.q_final), atol=1e-12)
+    # the preset's pd_q_first contracts (rho < 1) with transient growth (||M_1||_2 > 1)
+    assert rho < 1 < out["monotonic_bound"]["value"]
+    assert out["verdict"] == "converges asymptotically with transient growth"

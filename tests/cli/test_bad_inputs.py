@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from tests.conftest import cli
+from tests.helpers.cli import cli
 
 RUN = [  # (overrides, words the one line must contain)
     (["lerner=third_order"], "did you mean `learner`"),

@@ -7,6 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
+
+pytestmark = pytest.mark.e2e  # every test runs flexilc in a child process
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -43,9 +46,17 @@ def test_outside_learner_runs_through_run_and_analyze(tmp_path):
     res = flexilc("analyze", *TARGET, f"hydra.run.dir={tmp_path / 'an'}", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     out = json.loads((tmp_path / "an" / "analysis.json").read_text())
-    assert out["learner"] == "p_type" and len(out["trials"]["predicted_norm_e_q"]) == 3
-    assert out["verdict"] in ("converges monotonically", "converges asymptotically with transient growth",
-                              "does not converge")
+    assert out["learner"] == "p_type" and out["order"] == 1
+    predicted, simulated = (np.array(out["trials"][f"{kind}_norm_e_q"]) for kind in ("predicted", "simulated"))
+    # analyze simulates the nominal plant as `run` does: its norms are those of errors.parquet
+    run_norms = df.groupby("trial").e_q.apply(lambda e: np.linalg.norm(e.to_numpy())).to_numpy()
+    np.testing.assert_allclose(simulated, run_norms, rtol=1e-12)
+    # a small P-type step stays near trial 1: the linearised model predicts the nonlinear trials to 1e-3,
+    # each predicted trial lowers the error, and the verdict is the one those ratios give
+    assert len(predicted) == 3 and np.abs(predicted / simulated - 1).max() < 1e-3
+    ratios = predicted[1:] / predicted[:-1]
+    assert np.all(ratios < 1) and out["monotonic_bound"]["value"] == ratios.max()
+    assert out["verdict"] == "converges monotonically"
 
 
 def test_a_target_that_cannot_be_imported_is_one_line(tmp_path):

@@ -8,28 +8,14 @@ import time
 from pathlib import Path
 
 import pandas as pd
+import pytest
+
+from tests.helpers.cli import start
+from tests.helpers.runs import status, wait_for
+
+pytestmark = pytest.mark.e2e  # child processes, killed and signalled
 
 LONG = ["learner=pd_q_first", "trials=2000", "output.progress=never"]  # about 10 s, killed after 1-2 s
-
-
-def start(*args, cwd=None):
-    return subprocess.Popen(["flexilc", "run", *args], cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
-def wait_for(predicate, timeout=120.0, step=0.005):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(step)
-    raise AssertionError("timed out")
-
-
-def status(run_dir: Path) -> str:
-    try:
-        return json.loads((run_dir / "run.json").read_text())["status"]
-    except (FileNotFoundError, json.JSONDecodeError, KeyError):
-        return ""
 
 
 def figures(path: Path, tmp_path: Path):

@@ -3,6 +3,10 @@
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.e2e  # the peak memory of flexilc in a child process
+
 PEAK = """
 import resource, subprocess, sys
 res = subprocess.run(["flexilc", "run", *sys.argv[1:]], capture_output=True, text=True)

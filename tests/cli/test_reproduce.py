@@ -7,6 +7,8 @@ import pytest
 from flexilc.cli.reproduce import figures
 from flexilc.sim import ClosedLoop
 
+pytestmark = pytest.mark.e2e  # `flexilc reproduce` in a child process, 18 runs
+
 
 def flexilc(*args, **kw):
     return subprocess.run(["flexilc", *args], capture_output=True, text=True, timeout=600, **kw)

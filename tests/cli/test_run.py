@@ -8,6 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+pytestmark = pytest.mark.e2e  # the installed console script in child processes
+
 
 def flexilc(*args, cwd=None):
     return subprocess.run(["flexilc", *args], capture_output=True, text=True, cwd=cwd, timeout=300)

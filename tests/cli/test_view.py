@@ -12,6 +12,8 @@ from rerun.chunk import RrdReader
 from flexilc.cli.view import recordings
 from flexilc.io import webview
 
+pytestmark = pytest.mark.e2e  # flexilc run, view and collect in child processes
+
 
 def test_a_four_job_sweep_opens_as_four_recordings(tmp_path):
     sweep = tmp_path / "sweep"

@@ -4,7 +4,7 @@ import pytest
 
 from flexilc.cli.hydra_entry import one_line
 from flexilc.config.compose import CONFIG_DIR, compose_config
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 GROUPS = ("plant", "feedback", "learner", "scenario", "reference")
 

@@ -6,7 +6,7 @@ import pytest
 from flexilc.driver import run_trials
 from flexilc.errors import ConfigError
 from flexilc.io.parquet import read_errors, read_summary, write_history
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def test_parquet_round_trip(tmp_path):

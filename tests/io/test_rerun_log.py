@@ -7,7 +7,7 @@ from rerun.chunk import RrdReader
 from flexilc.driver import run_trials
 from flexilc.io.parquet import read_errors, read_summary, write_history
 from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors, trial_path, write_recording
-from tests.conftest import setup_for
+from tests.helpers.experiments import setup_for
 
 
 def read_series(path):

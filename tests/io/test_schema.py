@@ -18,7 +18,9 @@ from flexilc.io.parquet import read_errors, read_summary
 from flexilc.io.schema import COLLECTED_SUMMARY, ERRORS, JOBS, SUMMARY, DamagedFileError, check_columns, collected, read_table
 from flexilc.plots.sweep import render_sweep
 from flexilc.sweep.collect import collect
-from tests.conftest import cli
+from tests.helpers.cli import cli
+
+pytestmark = pytest.mark.e2e  # the files come from a real sweep in a child process
 
 DAMAGES = ("renamed", "wrong_type", "missing_key")
 

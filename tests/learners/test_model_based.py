@@ -6,8 +6,8 @@ import pytest
 from flexilc.driver import run_trials
 from flexilc.errors import ConfigError
 from flexilc.learners import GradientILC, NormOptimalILC
-from tests.conftest import setup_for
-from tests.sim.test_ltv import dense_G, lti_model
+from tests.helpers.experiments import setup_for
+from tests.helpers.lti import dense_G, lti_model
 
 
 @pytest.fixture(scope="module")

@@ -3,32 +3,9 @@
 import numpy as np
 import pytest
 
-from flexilc.sim.ltv import TrialModel, linearize_trial
-from tests.conftest import setup_for
-
-
-def lti_model(rng, N=40, nx=4, n=2):
-    """A stable discrete LTI system as a TrialModel (the same Φ, Γ at every step)."""
-    A = rng.normal(size=(nx, nx))
-    A *= 0.9 / max(abs(np.linalg.eigvals(A)))
-    B = rng.normal(size=(nx, n))
-    C = np.zeros((n, nx))
-    C[:, :n] = np.eye(n)
-    return TrialModel(Phi=np.repeat(A[None], N - 1, 0), Gamma=np.repeat(B[None], N - 1, 0), C=C, trajectory=None)
-
-
-def dense_G(m: TrialModel) -> np.ndarray:
-    """Lifted G (N·n × N·n), built column by column from the model's own definition."""
-    N, n = m.n_samples, m.Gamma.shape[2]
-    G = np.zeros((N * n, N * n))
-    for i in range(N - 1):
-        for c in range(n):
-            x = m.Gamma[i][:, c].copy()
-            for j in range(i + 1, N):
-                G[j * n:(j + 1) * n, i * n + c] = m.C @ x
-                if j < N - 1:
-                    x = m.Phi[j] @ x
-    return G
+from flexilc.sim.ltv import linearize_trial
+from tests.helpers.experiments import setup_for
+from tests.helpers.lti import dense_G, lti_model
 
 
 def test_forward_and_adjoint_passes_are_G_and_its_transpose(rng):

@@ -86,7 +86,7 @@ def test_a_plant_without_a_compiled_kernel_is_refused():
     try:
         with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
             ClosedLoop(FakeArm(), LinearFeedback(np.zeros((5, 2)), "none"), CosineReference(), TimeGrid(1e-3, 0.1))
-        from tests.conftest import setup_for
+        from tests.helpers.experiments import setup_for
         with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
             setup_for("plant.model=fake_arm", "plant.m1=null", "plant.m2=null", "plant.L1=null", "plant.L2=null",
                       "plant.g=null", "plant.J=null", "plant.K=null", "plant.F1=null", "plant.Fm=null")

@@ -5,7 +5,8 @@ import subprocess
 import pandas as pd
 import pytest
 
-from tests.cli.test_interruption import start, status, wait_for
+from tests.helpers.cli import start
+from tests.helpers.runs import status, wait_for
 
 pytestmark = pytest.mark.e2e  # real sweeps in child processes
 

@@ -6,6 +6,8 @@ import subprocess
 import pandas as pd
 import pytest
 
+pytestmark = pytest.mark.e2e  # real sweeps through Hydra's launchers
+
 # Four first-order jobs; B = 100 makes the third diverge within a few trials.
 SWEEP = ["learner=first_order", "learner.B=[0.4],[0.5],[100],[0.6]", "trials=5", "output.rerun=false",
          "output.histories=summary", "output.progress=never"]

@@ -5,6 +5,9 @@ import subprocess
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+pytestmark = pytest.mark.e2e  # a real sweep in a child process
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 

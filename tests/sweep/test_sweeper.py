@@ -11,11 +11,12 @@ from omegaconf import OmegaConf
 
 from flexilc.config.compose import CONFIG_DIR
 from hydra_plugins.flexilc_sweeper.flexilc_sweeper import FlexilcSweeper
-from tests.conftest import cli
+from tests.helpers.cli import cli
 
 QUIET = ["trials=1", "output.rerun=false", "output.histories=summary", "output.progress=never"]
 
 
+@pytest.mark.e2e  # a real 6-job sweep
 def test_one_composition_per_group_choice_then_one_per_job(tmp_path, capsys, monkeypatch):
     calls = []
     original = ConfigLoaderImpl.load_sweep_config
