@@ -1,33 +1,13 @@
 import subprocess
 
 import numpy as np
-import pyarrow.compute as pc
 from rerun.chunk import RrdReader
 
 from flexilc.driver import run_trials
 from flexilc.io.parquet import read_errors, read_summary, write_history
 from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors, trial_path, write_recording
 from tests.helpers.experiments import setup_for
-
-
-def read_series(path):
-    """entity path -> (index values, (rows, n) scalars), from the .rrd file."""
-    out = {}
-    for chunk in RrdReader(path).stream():
-        rb = chunk.to_record_batch()
-        if "Scalars:scalars" not in rb.schema.names:
-            continue
-        index = "time" if "time" in rb.schema.names else "trial"
-        idx = rb.column(index)
-        values = np.array(rb.column("Scalars:scalars").to_pylist())
-        ent = chunk.entity_path.lstrip("/")
-        if index == "time":
-            idx = pc.cast(idx, "int64").to_numpy() * 1e-9
-        else:
-            idx = idx.to_numpy()
-        prev = out.get(ent)
-        out[ent] = (idx, values) if prev is None else (np.concatenate([prev[0], idx]), np.vstack([prev[1], values]))
-    return out
+from tests.helpers.recordings import blueprint_views, read_series
 
 
 def rgb(packed):
@@ -78,21 +58,6 @@ def test_series_carry_the_trial_in_name_and_colour(tmp_path):
     for k in (1, 2, 3):  # viridis from dark blue to yellow
         assert rgb(colors[f"trials/e_q/joint_1/00{k}"]) == expected[k - 1].tolist()
     assert expected[0, 2] > expected[0, 1] and expected[2, 0] > 200 and expected[2, 1] > 200
-
-
-def blueprint_views(path):
-    """(view class, origin, contents queries) of every view of the file's default blueprint."""
-    reader = RrdReader(path)
-    assert len(reader.blueprints()) == 1
-    views = {}
-    for chunk in reader.stream(store=reader.blueprints()[0]):
-        rb = chunk.to_record_batch()
-        ent = chunk.entity_path
-        for name in ("ViewBlueprint:class_identifier", "ViewBlueprint:space_origin", "ViewContents:query"):
-            if name in rb.schema.names:
-                views.setdefault(ent.split("/")[-1] if "ViewContents" in name else ent, {})[name] = \
-                    [v for row in rb.column(name).to_pylist() if row for v in row]
-    return views
 
 
 def test_every_blueprint_view_matches_logged_entities(tmp_path):

@@ -17,7 +17,7 @@ from flexilc.io import rerun_log, webview
 from flexilc.io.rerun_log import RUN_LABEL_SHARE, write_recording
 from flexilc.io.sweep_recording import write_sweep_recording
 from tests.helpers.experiments import setup_for
-from tests.io.test_sweep_recording import SWEPT, sweep_tables
+from tests.helpers.sweeps import SWEPT, sweep_tables
 
 pytest.importorskip("websocket", reason="websocket-client (the test extra) is not installed")
 if webview.find_chromium() is None:
