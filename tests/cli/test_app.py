@@ -7,6 +7,8 @@ import subprocess
 
 import pytest
 
+pytestmark = pytest.mark.e2e  # the help of the console script in a child process
+
 
 def help_text(*args, columns):
     res = subprocess.run(["flexilc", *args], capture_output=True, text=True, timeout=120,

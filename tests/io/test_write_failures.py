@@ -58,6 +58,7 @@ def sweep(tmp_path_factory):
     (["trials=5"], "run.rrd", 2_000_000),  # about 1 MB of recording per trial: trial 2 crosses the limit
     (["trials=20", "output.rerun=false"], "errors.parquet", 1_000_000),  # 16 trials (3.5 MB) in the first row group
 ])
+@pytest.mark.e2e  # flexilc run in a child process under a file-size limit
 def test_a_run_whose_file_hits_the_limit_is_one_line_and_failed(tmp_path, sweep, overrides, file, limit):
     out = tmp_path / "run"
     res = flexilc("run", *overrides, f"hydra.run.dir={out}", limit=limit)
@@ -68,6 +69,7 @@ def test_a_run_whose_file_hits_the_limit_is_one_line_and_failed(tmp_path, sweep,
     assert not (out / file).exists() and partials(out) == []
 
 
+@pytest.mark.e2e  # the commands in child processes under a file-size limit
 def test_figures_collect_and_learn_step_name_the_file_they_could_not_write(tmp_path, sweep):
     job = next(sweep.glob("0_*"))
     cases = {"figures": ["figures", job, "--out", tmp_path / "figures"],

@@ -16,6 +16,8 @@ from flexilc.reference import _sample
 from flexilc.sim.kernel import kernels_for
 from tests.helpers.experiments import setup_for
 
+pytestmark = pytest.mark.e2e  # flexilc run in child processes, each with its cache
+
 RUN = ("trials=2", "output.rerun=false", "--quiet")
 
 
