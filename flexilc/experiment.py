@@ -70,7 +70,7 @@ class Experiment:
         """Build from a composed run config (see :mod:`flexilc.config.build`)."""
         from flexilc.config.build import build_run
 
-        return build_run(cfg)
+        return cls(**build_run(cfg))
 
     @classmethod
     def from_overrides(cls, *overrides: str) -> Experiment:

@@ -20,7 +20,6 @@ from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
 from flexilc.config.schema import Config, LearnerConfig
 from flexilc.errors import ConfigError
-from flexilc.experiment import Experiment
 from flexilc.feedback import LinearFeedback, link_pd, motor_pd
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
 from flexilc.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
@@ -273,12 +272,13 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
     return {"nominal": nominal, "loop": loop, "learner": learner, "scenario": scenario, "warnings": tuple(notes)}
 
 
-def build_run(cfg) -> Experiment:
-    """Build and check everything in a composed run config."""
+def build_run(cfg) -> dict:
+    """Build and check everything in a composed run config: the fields of a
+    :class:`flexilc.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict."""
     grid = _checked_grid(cfg)
     parts = _parts(cfg, grid, build_plant(cfg.plant))
-    return Experiment(**parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,
-                      memory_budget_gb=cfg.sim.memory_budget_gb)
+    return dict(parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,
+                memory_budget_gb=cfg.sim.memory_budget_gb)
 
 
 def check_run(cfg, cache: dict) -> None:

@@ -5,9 +5,10 @@ from pathlib import Path
 
 import pytest
 
-from flexilc.config.build import build_run, check_run
+from flexilc.config.build import check_run
 from flexilc.config.compose import CONFIG_DIR, compose_config
 from flexilc.errors import ConfigError
+from flexilc.experiment import Experiment
 
 SHIPPED = [f"learner={p.stem}" for p in sorted((Path(CONFIG_DIR) / "learner").glob("*.yaml"))] + [
     f"experiment={p.stem}" for p in sorted((Path(CONFIG_DIR) / "experiment").glob("*.yaml"))
@@ -16,7 +17,7 @@ SHIPPED = [f"learner={p.stem}" for p in sorted((Path(CONFIG_DIR) / "learner").gl
 
 @pytest.mark.parametrize("choice", SHIPPED)
 def test_no_shipped_learner_or_model_based_preset_sets_a_key_its_learner_ignores(choice):
-    assert not [w for w in build_run(compose_config([choice])).warnings if "ignores" in w]
+    assert not [w for w in Experiment.from_config(compose_config([choice])).warnings if "ignores" in w]
 
 
 @pytest.mark.parametrize("overrides,ignored", [
@@ -27,13 +28,13 @@ def test_no_shipped_learner_or_model_based_preset_sets_a_key_its_learner_ignores
     (["learner=first_order", "+learner.params.gain=3"], "learner.params"),  # a _target_ class's
 ])
 def test_a_key_the_chosen_learner_ignores_is_named_in_a_warning(overrides, ignored):
-    warnings = build_run(compose_config(overrides)).warnings
+    warnings = Experiment.from_config(compose_config(overrides)).warnings
     assert len(warnings) == 1 and f"ignores {ignored} (it reads " in warnings[0], warnings
 
 
 def test_a_target_class_reads_its_params_only_and_gets_no_warning():
     """Named on top of the default learner group (third_order's order, A and B), as the README shows."""
-    exp = build_run(compose_config(["learner._target_=tests.cli.test_custom_learner.PTypeOnAngle",
+    exp = Experiment.from_config(compose_config(["learner._target_=tests.cli.test_custom_learner.PTypeOnAngle",
                                     "+learner.params.gain=3.0"]))
     assert exp.warnings == ()
 
@@ -48,7 +49,7 @@ def test_a_target_class_reads_its_params_only_and_gets_no_warning():
 def test_the_sweeps_check_refuses_what_the_build_refuses_with_the_same_words(overrides):
     cfg = compose_config(overrides)
     with pytest.raises(ConfigError) as built:
-        build_run(cfg)
+        Experiment.from_config(cfg)
     with pytest.raises(ConfigError) as checked:
         check_run(cfg, {})
     assert str(checked.value) == str(built.value)

@@ -3,8 +3,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from flexilc.analysis.linearize import linearize
-from flexilc.config.build import build_run
 from flexilc.config.compose import compose_config
+from flexilc.experiment import Experiment
 from flexilc.sim import ClosedLoop, TimeGrid
 
 
@@ -23,7 +23,7 @@ def test_default_closed_loop_is_stable(default_setup):
 
 
 def test_paper_literal_feedback_is_unstable():
-    loop = build_run(compose_config(["feedback=paper_literal"])).nominal
+    loop = Experiment.from_config(compose_config(["feedback=paper_literal"])).nominal
     A, _ = linearize(loop, loop.reference.sample(np.zeros(1))[0][0])
     assert np.linalg.eigvals(A).real.max() > 10
     res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
