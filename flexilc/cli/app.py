@@ -17,7 +17,7 @@ from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
 from flexilc.cli.hydra_entry import EXIT_DIVERGED, EXIT_USAGE, one_line, run_hydra
-from flexilc.errors import ConfigError, DivergenceError
+from flexilc.errors import ConfigError, DivergenceError, OutputError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode="markdown",  # rewraps help paragraphs
                   help="Iterative learning control experiments on elastic-joint robot arms.")
@@ -194,7 +194,7 @@ def main() -> None:
     except DivergenceError as exc:
         print(f"flexilc: diverged: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_DIVERGED) from None
-    except ConfigError as exc:
+    except (ConfigError, OutputError) as exc:  # a bad value; a write that failed (full disk, file-size limit)
         print(f"flexilc: error: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
     except OSError as exc:  # an unwritable, impossible or occupied path

@@ -4,6 +4,7 @@ a write that fails is one :class:`~flexilc.errors.OutputError` naming the file a
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -11,8 +12,8 @@ from pathlib import Path
 from flexilc.errors import OutputError
 
 PARTIAL_SUFFIX = ".partial"
-#: Bytes :func:`refusal` appends: more than the last block of a full disk or a file-size limit takes.
-PROBE_BYTES = 1 << 20
+#: Bytes :class:`PipedFile` copies at a time.
+COPY_BYTES = 1 << 20
 
 
 def os_reason(exc: OSError) -> str:
@@ -32,23 +33,6 @@ def writing(path: str | Path) -> Iterator[None]:
         raise OutputError(path, os_reason(exc)) from exc
 
 
-def refusal(path: str | Path) -> str | None:
-    """Why the OS refuses to append :data:`PROBE_BYTES` to ``path`` (``No space left on device``,
-    ``File too large``), or None if it takes them.
-
-    For a writer that reports no reason (Rerun's file writer logs it from its own thread and
-    stops); ``path`` is the partial file of that writer, which is discarded next.
-    """
-    try:
-        with open(path, "ab") as f:
-            f.write(bytes(PROBE_BYTES))
-            f.flush()
-            os.fsync(f.fileno())
-    except OSError as exc:
-        return os_reason(exc)
-    return None
-
-
 class AtomicFile:
     """A file written at ``tmp`` (``.<name>.partial`` beside ``path``) and renamed to ``path`` by
     :meth:`commit` (``os.replace``); :meth:`discard` removes it. A process killed in between leaves
@@ -65,6 +49,61 @@ class AtomicFile:
 
     def discard(self) -> None:
         self.tmp.unlink(missing_ok=True)
+
+
+class PipedFile(AtomicFile):
+    """An :class:`AtomicFile` that another writer fills through a pipe (:attr:`source`, a path such
+    as ``/dev/fd/7``), copied into :attr:`tmp` by a thread of ours, so a failed write is ours to see.
+
+    For a library that writes from its own thread and reports no reason (Rerun 0.41's file sink
+    logs it, stops, and a flush queued behind the failure waits forever). A failed write is kept
+    and the rest of the stream read and dropped, so the writer never blocks; :meth:`check` and
+    :meth:`commit` raise it as an :class:`~flexilc.errors.OutputError` naming :attr:`path`.
+    Call :meth:`opened` once the writer has opened :attr:`source`; :meth:`commit` and
+    :meth:`discard` wait for the writer to close it.
+    """
+
+    def __init__(self, path: str | Path):
+        super().__init__(path)
+        read_fd, self._write_fd = os.pipe()
+        self.source = f"/dev/fd/{self._write_fd}"
+        self.error: OutputError | None = None
+        self._copier = threading.Thread(target=self._copy, args=(read_fd,), name=f"copy to {self.tmp}", daemon=True)
+        self._copier.start()
+
+    def _copy(self, read_fd: int) -> None:
+        with open(read_fd, "rb") as pipe:
+            try:
+                with open(self.tmp, "wb") as out:
+                    while chunk := pipe.read1(COPY_BYTES):
+                        out.write(chunk)
+                        out.flush()  # a failed write is seen at its chunk
+            except OSError as exc:
+                self.error = OutputError(self.path, os_reason(exc))
+                while pipe.read1(COPY_BYTES):
+                    pass
+
+    def opened(self) -> None:
+        """The writer holds :attr:`source` open now: our end closes, so its close ends the copy."""
+        if self._write_fd is not None:
+            os.close(self._write_fd)
+            self._write_fd = None
+
+    def check(self) -> None:
+        """Raise the OutputError of a failed write, if one failed so far."""
+        if self.error is not None:
+            raise self.error
+
+    def commit(self) -> Path:
+        self.opened()
+        self._copier.join()
+        self.check()
+        return super().commit()
+
+    def discard(self) -> None:
+        self.opened()
+        self._copier.join()
+        super().discard()
 
 
 @contextmanager

@@ -40,19 +40,17 @@ several runs opened together stay separate recordings in one viewer.
 from __future__ import annotations
 
 import uuid
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from matplotlib import colormaps
-from rerun_bindings import check_for_rrd_footer
 
-from flexilc.errors import ConfigError, OutputError
+from flexilc.errors import ConfigError
 from flexilc.history import SIGNALS, History
-from flexilc.io.atomic import AtomicFile, refusal
+from flexilc.io.atomic import PipedFile
 
 RRD_FILE = "run.rrd"
 TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")
@@ -173,39 +171,25 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0], sources: bool = 
     )
 
 
-def _stopped(file: AtomicFile, what: str) -> OutputError:
-    return OutputError(file.path, refusal(file.tmp) or what)
-
-
-@contextmanager
-def rerun_writing(file: AtomicFile) -> Iterator[None]:
-    """Raise a failure of Rerun's file writer inside (saving or flushing to ``file.tmp``) as the
-    :class:`~flexilc.errors.OutputError` of ``file``, with the OS's reason.
-
-    The writer runs on its own thread: it logs why a write failed (a log the command line
-    silences through ``RUST_LOG``) and stops, and the next flush raises only ``RuntimeError:
-    File-writer thread shut down prematurely``. The reason is found by a write of our own to the
-    same file (:func:`~flexilc.io.atomic.refusal`).
-    """
+def save_to(rec: rr.RecordingStream, file: PipedFile, **options) -> None:
+    """``rec.save(**options)`` into ``file``: Rerun writes into its pipe, so a failed write is
+    flexilc's to name (:class:`~flexilc.io.atomic.PipedFile`)."""
     try:
-        yield
-    except RuntimeError as exc:
-        raise _stopped(file, f"Rerun's file writer stopped ({exc})") from None
+        rec.save(file.source, **options)
+    except BaseException:
+        file.discard()
+        raise
+    file.opened()
 
 
-def finish(rec: rr.RecordingStream, file: AtomicFile, footer: bool) -> Path:
-    """Flush ``rec`` to ``file``, close it and rename it into place; returns the final path.
+def finish(rec: rr.RecordingStream, file: PipedFile) -> Path:
+    """Flush and close ``rec`` (Rerun writes the footer then) and rename ``file`` into place.
 
-    Rerun writes the footer (if ``footer``) as the file closes and reports no failure there, so
-    the footer is checked. Raises OutputError for a failed write (see :func:`rerun_writing`),
-    after dropping the file.
+    Raises :class:`~flexilc.errors.OutputError` for a failed write, after dropping the file.
     """
+    rec.flush()
+    rec.disconnect()
     try:
-        with rerun_writing(file):
-            rec.flush()
-        rec.disconnect()
-        if footer and not check_for_rrd_footer(file.tmp):
-            raise _stopped(file, "Rerun wrote no footer")
         return file.commit()
     except BaseException:
         file.discard()
@@ -237,17 +221,16 @@ class RecordingWriter:
         until the end and would grow by about 0.2 MB per trial (``rerun rrd optimize`` adds one later).
 
     A failed write (a full disk, a file-size limit) raises :class:`~flexilc.errors.OutputError`
-    naming run.rrd and the reason (see :func:`rerun_writing`).
+    naming run.rrd and the reason, at the next trial or at :meth:`close` (see :func:`save_to`).
     """
 
     def __init__(self, out_dir: Path, keys: dict, t: np.ndarray, reference: np.ndarray, n_trials: int):
         out_dir = Path(out_dir)
-        self.file = AtomicFile(out_dir / RRD_FILE)
+        self.file = PipedFile(out_dir / RRD_FILE)
         self.t, self.n, self.n_trials = t, reference.shape[2], n_trials
         self.rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
         self.footer = n_trials <= FOOTER_MAX_TRIALS
-        with rerun_writing(self.file):
-            self.rec.save(self.file.tmp, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
+        save_to(self.rec, self.file, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
         name = run_name(keys, out_dir)
         self.rec.send_recording_name(name)
         self.rec.log(RUN_LABEL, rr.TextDocument(f"**{name}**", media_type=rr.MediaType.MARKDOWN), static=True)
@@ -277,8 +260,8 @@ class RecordingWriter:
                          rr.BarChart(series["e_q"][0, :, j], abscissa=self.t, widths=self.bar_width, color=color))
         self.metrics["max_abs_e_q"].append(trial.max_abs("e_q")[0])
         self.metrics["rms_e_q"].append(trial.rms("e_q")[0])
-        with rerun_writing(self.file):
-            self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
+        self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
+        self.file.check()
 
     def close(self) -> Path:
         """Log the per-trial metrics, finish the file and rename it into place."""
@@ -296,7 +279,7 @@ class RecordingWriter:
                     self.rec.log(f"per_trial/digits_{name}/joint_{j + 1}/{trial_label(k, self.n_trials)}",
                                  rr.BarChart([value], abscissa=[k], widths=[DIGITS_BAR_WIDTH],
                                              color=self.colors[min(k, self.n_trials) - 1]), static=True)
-        return finish(self.rec, self.file, self.footer)
+        return finish(self.rec, self.file)
 
     def abort(self) -> None:
         """Drop the recording (an error mid-run)."""

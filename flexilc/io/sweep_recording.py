@@ -31,8 +31,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 from matplotlib import colormaps
 
-from flexilc.io.atomic import AtomicFile
-from flexilc.io.rerun_log import finish, rerun_writing
+from flexilc.io.atomic import PipedFile
+from flexilc.io.rerun_log import finish, save_to
 from flexilc.text_table import aligned
 
 SWEEP_RRD = "sweep.rrd"
@@ -99,12 +99,11 @@ def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame,
     title : str
         The recording's name and the table's heading.
     """
-    file = AtomicFile(path)
+    file = PipedFile(path)
     rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
     width = len(str(len(jobs)))
     try:
-        with rerun_writing(file):
-            rec.save(file.tmp, default_blueprint=blueprint(len(jobs)))
+        save_to(rec, file, default_blueprint=blueprint(len(jobs)))
         rec.send_recording_name(title)
         rec.log("jobs", rr.TextDocument(jobs_text(jobs, swept, title), media_type=rr.MediaType.TEXT), static=True)
         worst = summary.groupby(["job", "trial"], observed=True)[list(METRICS)].max().reset_index()
@@ -119,7 +118,7 @@ def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame,
                 with np.errstate(divide="ignore"):
                     log10 = np.maximum(np.log10(rows[metric].to_numpy(dtype=float)), -16.0)
                 rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=log10))
-        return finish(rec, file, footer=True)
+        return finish(rec, file)
     except BaseException:
         rec.disconnect()
         file.discard()

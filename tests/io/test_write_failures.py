@@ -27,7 +27,7 @@ def limited(limit_bytes: int):
 
 
 def flexilc(*args, limit: int | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(["flexilc", *map(str, args)], capture_output=True, text=True, timeout=300,
+    return subprocess.run(["flexilc", *map(str, args)], capture_output=True, text=True, timeout=120,
                           preexec_fn=limited(limit) if limit else None)
 
 
@@ -70,15 +70,21 @@ def test_a_run_whose_file_hits_the_limit_is_one_line_and_failed(tmp_path, sweep,
 
 
 @pytest.mark.e2e  # the commands in child processes under a file-size limit
-def test_figures_collect_and_learn_step_name_the_file_they_could_not_write(tmp_path, sweep):
-    job = next(sweep.glob("0_*"))
-    cases = {"figures": ["figures", job, "--out", tmp_path / "figures"],
-             "collected": ["collect", sweep, "--out", tmp_path / "collected"],
-             "learn": ["learn-step", "--state", tmp_path / "state", "--out", tmp_path / "learn" / "v1.parquet"]}
-    for name, args in cases.items():
-        res = flexilc(*args, limit=1000)
-        assert_one_line(res, f"flexilc: error: cannot write {re.escape(str(tmp_path / name))}/[^/ ]+: {REASON}")
-        assert partials(tmp_path / name) == []
+@pytest.mark.parametrize(("case", "limit", "file"), [
+    ("figures", 1000, r"[^/ ]+\.png"),
+    ("collect", 1000, r"[^/ ]+\.parquet"),
+    ("recording", 20_000, r"sweep\.rrd"),  # the tables fit; Rerun's file sink would hang here (Rerun 0.41)
+    ("learn-step", 1000, r"v1\.parquet"),
+])
+def test_figures_collect_and_learn_step_name_the_file_they_could_not_write(tmp_path, sweep, case, limit, file):
+    out = tmp_path / "out"
+    args = {"figures": ["figures", next(sweep.glob("0_*")), "--out", out],
+            "collect": ["collect", sweep, "--out", out],
+            "recording": ["collect", sweep, "--out", out, "--no-figures"],
+            "learn-step": ["learn-step", "--state", tmp_path / "state", "--out", out / "v1.parquet"]}[case]
+    res = flexilc(*args, limit=limit)
+    assert_one_line(res, f"flexilc: error: cannot write {re.escape(str(out))}/{file}: {REASON}")
+    assert partials(out) == []
 
 
 def test_run_json_names_itself(tmp_path):
