@@ -1,3 +1,5 @@
+import dataclasses
+
 import numpy as np
 
 from flexilc.driver import run_trials
@@ -55,9 +57,9 @@ def test_divergence_keeps_finished_trials_and_reports_the_time():
 
 def test_a_learner_whose_model_diverges_ends_the_run_as_diverged():
     """A model-based learner whose nominal model leaves the admissible set under its input."""
-    s = setup_for("learner=norm_optimal", "sim.q_bound=0.5")  # |q2| ≈ 2.97 rad at the start: the model's run fails
-    strict_model = s.nominal
-    loose = setup_for("learner=norm_optimal").loop                    # the true arm with the default bound
+    s = setup_for("learner=norm_optimal")
+    strict_model = dataclasses.replace(s.nominal, q_bound=0.5)  # |q2| ≈ 2.97 rad at the start: the model's run fails
+    loose = s.loop                                              # the true arm with the default bound
     learner = NormOptimalILC(model=strict_model, w_e=[1.0, 1.0])
     h = run_trials(loose, learner, s.scenario, 3, 0)
     assert h.status == "diverged" and h.n_trials == 1 and h.diverged_trial == 2
