@@ -13,7 +13,7 @@ __all__ = ["Experiment"]
 def __getattr__(name: str):
     """``flexilc.Experiment``, imported on first use so that ``import flexilc`` stays cheap."""
     if name == "Experiment":
-        from flexilc.experiment import Experiment
+        from flexilc.experiment.experiment import Experiment
 
         return Experiment
     raise AttributeError(f"module 'flexilc' has no attribute {name!r}")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
 
 
 @pytest.fixture(scope="session")

@@ -17,9 +17,9 @@ from flexilc.analysis.frequency import frequency_map, reference_energy_band
 from flexilc.analysis.lifted import OneTrialMaps, lifted_model
 from flexilc.analysis.result import AnalysisResult, worst_ratio
 from flexilc.analysis.steps import OnStep, Steps
-from flexilc.driver import run_trials, trial_errors
 from flexilc.errors import DivergenceError
-from flexilc.scenario import Scenario
+from flexilc.run.driver import run_trials, trial_errors
+from flexilc.run.scenario import Scenario
 
 #: A spectral radius within this of 1 is reported as 1 (no asymptotic contraction).
 RHO_TOL = 1e-9

@@ -20,8 +20,8 @@ import numpy as np
 from flexilc.analysis.lifted import trial_model
 from flexilc.analysis.result import AnalysisResult, worst_ratio
 from flexilc.analysis.steps import OnStep, Steps
-from flexilc.driver import run_trials, trial_errors
-from flexilc.scenario import Scenario
+from flexilc.run.driver import run_trials, trial_errors
+from flexilc.run.scenario import Scenario
 
 BOUND_HOW = "with the learner run against the nominal trial map linearised along trial 1 (v = 0)"
 

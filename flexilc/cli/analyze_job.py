@@ -9,7 +9,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from flexilc.cli.progress import progress
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
 
 ANALYSIS_FILE = "analysis.json"
 

@@ -58,12 +58,12 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`). With --sweep: a sweep's wall
     time with the basic and the joblib launcher, per job, and the kernel compile cost."""
     if sweep:
-        from flexilc.bench_sweep import sweep_bench
+        from flexilc.apps.bench_sweep import sweep_bench
         print(json.dumps(sweep_bench(seeds)))
         return
-    from flexilc.bench import bench as run_bench
-    from flexilc.bench import trial_ms
-    from flexilc.experiment import Experiment
+    from flexilc.apps.bench import bench as run_bench
+    from flexilc.apps.bench import trial_ms
+    from flexilc.experiment.experiment import Experiment
     try:
         setup = Experiment.from_overrides("learner=first_order", *(overrides or []))
         chains = {"n=2": Experiment.from_overrides("plant=planar_chain", *(overrides or [])),
@@ -94,7 +94,7 @@ def collect_cmd(sweep: Path = typer.Argument(..., help="A sweep directory (flexi
 
     The dataset holds the jobs, the per-trial summaries and, on request, the histories, with the
     swept overrides as columns."""
-    from flexilc.sweep.collect import collect, final_error_lines, incomplete_line, status_counts
+    from flexilc.apps.collect import collect, final_error_lines, incomplete_line, status_counts
     result = collect(sweep, histories=histories, out_dir=out, figures=figures)
     for job in result.jobs:
         if job.status != "complete":
@@ -115,8 +115,8 @@ def tune_cmd(study: str = typer.Argument(..., help="A study in conf/tune, e.g. p
              out: Path = typer.Option(None, help="Where to write the preset (default: experiments/)."),
              progress_mode: str = typer.Option("auto", "--progress", help="auto, always or never.")) -> None:
     """Tune a learner's parameters on a scenario (Optuna; resumable) and write the best as a preset."""
+    from flexilc.apps.tune import load_spec, tune
     from flexilc.cli.progress import progress
-    from flexilc.tune import load_spec, tune
     spec = load_spec(study)
     total = budget or spec.budget
     with progress(total, study, progress_mode, unit="run") as bar:
@@ -156,8 +156,8 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The measured log of the
                    out: Path = typer.Option(..., help="Where to write the next input v (.parquet or .csv)."),
                    overrides: list[str] = typer.Argument(None, help="Config overrides: learner, reference, sim.dt, ...")) -> None:
     """One learning step for a real arm: read the measured trial, write the next learning input."""
-    from flexilc.experiment import Experiment
-    from flexilc.learn_step import learn_step
+    from flexilc.apps.learn_step import learn_step
+    from flexilc.experiment.experiment import Experiment
     try:
         exp = Experiment.from_overrides(*(overrides or []))
     except (HydraException, OmegaConfBaseException) as exc:

@@ -9,14 +9,14 @@ from pathlib import Path
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
+from flexilc.apps.report import write_report
 from flexilc.cli.hydra_entry import run_hydra
 from flexilc.cli.run_job import run_task
 from flexilc.config.compose import CONFIG_DIR
 from flexilc.config.schema import ReproduceConfig
 from flexilc.errors import ConfigError
-from flexilc.io.runs import find_runs
+from flexilc.experiment.saved import find_runs
 from flexilc.plots.trials import render_all
-from flexilc.report import write_report
 
 PRESET_PREFIX = "sec6_"
 

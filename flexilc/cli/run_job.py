@@ -17,10 +17,10 @@ from omegaconf import DictConfig
 from flexilc.cli.progress import check_mode, progress
 from flexilc.cli.signals import StopRequest
 from flexilc.errors import ConfigError, DivergenceError, Interrupted
-from flexilc.io.runinfo import RUN_FILE, read_run_info, write_run_info
+from flexilc.experiment.record import RUN_FILE, read_run_info, write_run_info
 
 if TYPE_CHECKING:
-    from flexilc.driver import RunStatus
+    from flexilc.run.driver import RunStatus
 
 
 def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[RunStatus, dict]:
@@ -30,7 +30,7 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ru
     run.json content. Raises ConfigError for bad values; run.json is written in every case.
     """
     from flexilc.config.build import run_keys  # the numeric core, imported where a job runs
-    from flexilc.experiment import Experiment
+    from flexilc.experiment.experiment import Experiment
 
     out_dir.mkdir(parents=True, exist_ok=True)
     if (out_dir / RUN_FILE).exists():

@@ -17,14 +17,14 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 
+from flexilc.apps.collect import OUT_DIR
 from flexilc.errors import ConfigError
+from flexilc.experiment.record import RUN_FILE
+from flexilc.experiment.saved import check_run
 from flexilc.io import sweep_recording, webview
 from flexilc.io.parquet import JOBS_FILE, SUMMARY_FILE
 from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint, check_tab
-from flexilc.io.runinfo import RUN_FILE
-from flexilc.io.runs import check_run
 from flexilc.io.sweep_recording import SWEEP_RRD
-from flexilc.sweep.collect import OUT_DIR
 
 WEB_PORT, GRPC_PORT = 9090, 9876
 

@@ -20,13 +20,13 @@ from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
 from flexilc.config.schema import Config, LearnerConfig
 from flexilc.errors import ConfigError
-from flexilc.feedback import LinearFeedback, link_pd, motor_pd
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
-from flexilc.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
 from flexilc.plant import PLANTS
-from flexilc.reference import CosineReference
-from flexilc.scenario import Scenario
+from flexilc.reference.cosine import CosineReference
+from flexilc.run.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
+from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop, TimeGrid
+from flexilc.sim.feedback import LinearFeedback, link_pd, motor_pd
 
 
 def _plain(node):
@@ -274,7 +274,7 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
 
 def build_run(cfg) -> dict:
     """Build and check everything in a composed run config: the fields of a
-    :class:`flexilc.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict."""
+    :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict."""
     grid = _checked_grid(cfg)
     parts = _parts(cfg, grid, build_plant(cfg.plant))
     return dict(parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,

@@ -192,7 +192,7 @@ class ParamRange:
 
 @dataclass
 class TuneConfig:
-    """A tuning study of ``flexilc tune`` (conf/tune/<name>.yaml, see :mod:`flexilc.tune`).
+    """A tuning study of ``flexilc tune`` (conf/tune/<name>.yaml, see :mod:`flexilc.apps.tune`).
 
     ``run``: the overrides of every run (learner, scenario, …). ``params``: override key -> range
     (``learner.B.0`` is the first entry of learner.B). Objective: the worst joint's max|e_q| at trial

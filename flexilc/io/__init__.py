@@ -1,1 +1,1 @@
-"""Edges: files written from a :class:`flexilc.history.History` and read back."""
+"""Edges: files written from a :class:`flexilc.run.history.History` and read back."""

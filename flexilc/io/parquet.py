@@ -27,15 +27,15 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from flexilc.errors import ConfigError
-from flexilc.history import SIGNALS, History
 from flexilc.io.atomic import AtomicFile, atomic_path, writing
 from flexilc.io.schema import ERRORS, SUMMARY, FileKind, read_table
+from flexilc.run.history import SIGNALS, History
 
 ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
 ROW_GROUP_TRIALS = 16
 SUMMARY_FILE = "summary.parquet"
-#: The jobs table of a collected sweep (flexilc.sweep.collect); its folder is not a run.
+#: The jobs table of a collected sweep (flexilc.apps.collect); its folder is not a run.
 JOBS_FILE = "jobs.parquet"
 #: Output levels of ``output.histories``: which trials errors.parquet keeps.
 HISTORIES = ("all", "last", "summary")
@@ -60,7 +60,7 @@ def _with_keys(columns: dict, n_rows: int, keys: dict, kind: FileKind) -> pa.Tab
 
 def errors_table(history: History, keys: dict) -> pa.Table:
     """The long error table of a history (see module docstring; its columns are
-    :meth:`History.long_columns <flexilc.history.History.long_columns>`)."""
+    :meth:`History.long_columns <flexilc.run.history.History.long_columns>`)."""
     columns = history.long_columns()
     return _with_keys(columns, len(columns["trial"]), keys, ERRORS)
 

@@ -49,8 +49,8 @@ import rerun.blueprint as rrb
 from matplotlib import colormaps
 
 from flexilc.errors import ConfigError
-from flexilc.history import SIGNALS, History
 from flexilc.io.atomic import PipedFile
+from flexilc.run.history import SIGNALS, History
 
 RRD_FILE = "run.rrd"
 TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")

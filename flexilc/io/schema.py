@@ -27,9 +27,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from flexilc.errors import ConfigError
-from flexilc.history import SIGNALS
+from flexilc.run.history import SIGNALS
 
-#: Units of the error signals of :data:`flexilc.history.SIGNALS`.
+#: Units of the error signals of :data:`flexilc.run.history.SIGNALS`.
 SIGNAL_UNITS = {"e_q": "rad", "e_dq": "rad/s", "e_ddq": "rad/s²"}
 _TEXT = pa.dictionary(pa.int32(), pa.string())
 
@@ -94,7 +94,7 @@ SUMMARY = FileKind(
                *RUN_KEYS]),
     keys=ERRORS.keys)
 
-#: The columns a collected sweep adds to each row of a job (flexilc.sweep.collect), before the swept ones.
+#: The columns a collected sweep adds to each row of a job (flexilc.apps.collect), before the swept ones.
 JOB_COLUMNS = (column("job", pa.int64()), column("status", pa.string()), column("reason", pa.string()))
 
 JOBS = FileKind(

@@ -33,7 +33,7 @@ from matplotlib import colormaps
 
 from flexilc.io.atomic import PipedFile
 from flexilc.io.rerun_log import finish, save_to
-from flexilc.text_table import aligned
+from flexilc.io.text_table import aligned
 
 SWEEP_RRD = "sweep.rrd"
 APPLICATION_ID = "flexilc_sweep"
@@ -91,7 +91,7 @@ def write_sweep_recording(path: Path, jobs: pd.DataFrame, summary: pd.DataFrame,
     path : Path
         The file to write.
     jobs : DataFrame
-        jobs.parquet of the sweep (one row per job; ``flexilc.sweep.collect``).
+        jobs.parquet of the sweep (one row per job; ``flexilc.apps.collect``).
     summary : DataFrame
         The collected summary.parquet: ``job``, ``trial``, ``joint``, ``max_abs_e_q``, ``rms_e_q`` (rad).
     swept : list of str

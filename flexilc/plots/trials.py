@@ -7,7 +7,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 
-from flexilc.io.runs import SavedRun
+from flexilc.experiment.saved import SavedRun
 from flexilc.plots.common import STYLE, log_y, save, trial_axis
 
 

@@ -23,7 +23,7 @@ from numba import njit
 
 from flexilc.errors import ConfigError
 from flexilc.jit import njit_cached
-from flexilc.reference import evaluate as reference_at
+from flexilc.reference.cosine import evaluate as reference_at
 from flexilc.sim.kernel_cache import cached_njit, source_stamp
 
 
@@ -110,9 +110,9 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
         p : ndarray
             Packed plant parameters.
         fb : ndarray, shape (5, n)
-            Linear feedback gains (:class:`flexilc.feedback.LinearFeedback`).
+            Linear feedback gains (:class:`flexilc.sim.feedback.LinearFeedback`).
         ref_p : ndarray
-            Packed reference parameters (:mod:`flexilc.reference`).
+            Packed reference parameters (:mod:`flexilc.reference.cosine`).
         x0 : ndarray, shape (4n,)
             Initial state.
         v : ndarray, shape (N, n)

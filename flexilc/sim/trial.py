@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexilc.errors import ConfigError
-from flexilc.feedback import LinearFeedback
-from flexilc.reference import CosineReference
+from flexilc.reference.cosine import CosineReference
+from flexilc.sim.feedback import LinearFeedback
 from flexilc.sim.grid import TimeGrid
 from flexilc.sim.kernel import Kernels, kernels_for
 

@@ -79,7 +79,7 @@ class FlexilcSweeper(BasicSweeper):
             return super().sweep(arguments)
         finally:
             if self.overrides is not None:  # the jobs were laid out: say how they ended
-                from flexilc.sweep.collect import sweep_report
+                from flexilc.apps.collect import sweep_report
                 for line in sweep_report(Path(self.config.hydra.sweep.dir)):
                     print(line, file=sys.stderr)
 

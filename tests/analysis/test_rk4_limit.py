@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from flexilc.analysis.rk4_limit import loop_step_limit, rk4_gain, step_limit
-from flexilc.driver import run_trials
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
+from flexilc.run.driver import run_trials
 from flexilc.sim import ClosedLoop, TimeGrid
 
 

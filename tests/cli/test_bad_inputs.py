@@ -1,6 +1,6 @@
 """A battery of bad inputs across the commands: each gives exit 2 (3 for divergence) and one line, never a traceback.
 
-(`flexilc learn-step`'s bad measured files are in tests/test_learn_step.py; the first run cases in
+(`flexilc learn-step`'s bad measured files are in tests/apps/test_learn_step.py; the first run cases in
 tests/cli/test_run.py.)
 """
 

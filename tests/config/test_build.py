@@ -8,7 +8,7 @@ import pytest
 from flexilc.config.build import check_run
 from flexilc.config.compose import CONFIG_DIR, compose_config
 from flexilc.errors import ConfigError
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
 
 SHIPPED = [f"learner={p.stem}" for p in sorted((Path(CONFIG_DIR) / "learner").glob("*.yaml"))] + [
     f"experiment={p.stem}" for p in sorted((Path(CONFIG_DIR) / "experiment").glob("*.yaml"))

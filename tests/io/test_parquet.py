@@ -3,9 +3,9 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from flexilc.driver import run_trials
 from flexilc.errors import ConfigError
 from flexilc.io.parquet import read_errors, read_summary, write_history
+from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 
 

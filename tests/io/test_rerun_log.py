@@ -3,9 +3,9 @@ import subprocess
 import numpy as np
 from rerun.chunk import RrdReader
 
-from flexilc.driver import run_trials
 from flexilc.io.parquet import read_errors, read_summary, write_history
 from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors, trial_path, write_recording
+from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 from tests.helpers.recordings import blueprint_views, read_series
 

@@ -12,12 +12,12 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from flexilc.experiment import Experiment
+from flexilc.apps.collect import collect
+from flexilc.experiment.experiment import Experiment
 from flexilc.io.measured import read_measured
 from flexilc.io.parquet import read_errors, read_summary
 from flexilc.io.schema import COLLECTED_SUMMARY, ERRORS, JOBS, SUMMARY, DamagedFileError, check_columns, collected, read_table
 from flexilc.plots.sweep import render_sweep
-from flexilc.sweep.collect import collect
 from tests.helpers.cli import cli
 
 pytestmark = pytest.mark.e2e  # the files come from a real sweep in a child process

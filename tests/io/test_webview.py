@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from flexilc.driver import run_trials
 from flexilc.io import rerun_log, webview
 from flexilc.io.rerun_log import RUN_LABEL_SHARE, write_recording
 from flexilc.io.sweep_recording import write_sweep_recording
+from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 from tests.helpers.sweeps import SWEPT, sweep_tables
 

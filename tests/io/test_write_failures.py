@@ -88,7 +88,7 @@ def test_figures_collect_and_learn_step_name_the_file_they_could_not_write(tmp_p
 
 
 def test_run_json_names_itself(tmp_path):
-    code = ("import sys; from flexilc.errors import OutputError; from flexilc.io.runinfo import write_run_info\n"
+    code = ("import sys; from flexilc.errors import OutputError; from flexilc.experiment.record import write_run_info\n"
             "try: write_run_info(sys.argv[1], {'status': 'running', 'note': 'x' * 5000})\n"
             "except OutputError as exc: print(exc)")
     res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, timeout=120,

@@ -96,7 +96,7 @@ def test_the_lifted_q_filter_does_not_amplify_at_the_edges():
 
 
 def test_pd_q_first_with_a_sixth_order_q_filter_converges():
-    from flexilc.experiment import Experiment
+    from flexilc.experiment.experiment import Experiment
     h = Experiment.from_overrides("learner=pd_q_first", "learner.q_filter.order=6", "trials=10").run()
     peak = h.max_abs("e_q").max(axis=1)
     assert h.status == "complete" and peak[-1] < 0.05 * peak[0], peak

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from flexilc.driver import run_trials
 from flexilc.errors import ConfigError
 from flexilc.learners import GradientILC, NormOptimalILC
+from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 from tests.helpers.lti import dense_G, lti_model
 

@@ -74,7 +74,7 @@ def test_random_overrides_never_end_in_a_traceback(overrides):
     from omegaconf.errors import OmegaConfBaseException
 
     from flexilc.cli.hydra_entry import one_line
-    from flexilc.experiment import Experiment
+    from flexilc.experiment.experiment import Experiment
 
     args = [f"{k}={v}" for k, v in overrides] + ["trials=1"] * (not any(k == "trials" for k, _ in overrides))
     try:

@@ -8,12 +8,12 @@ import pytest
 pin = pytest.importorskip("pinocchio", reason="the urdf extra (pip install -e '.[urdf]') is not installed")
 
 from flexilc.errors import ConfigError  # noqa: E402
-from flexilc.feedback import LinearFeedback  # noqa: E402
 from flexilc.plant import TwoLinkElastic  # noqa: E402
 from flexilc.plant.planar import planar_chain  # noqa: E402
 from flexilc.plant.urdf import chain_from_model, load_model, urdf_chain  # noqa: E402
-from flexilc.reference import CosineReference  # noqa: E402
+from flexilc.reference.cosine import CosineReference  # noqa: E402
 from flexilc.sim import ClosedLoop, TimeGrid  # noqa: E402
+from flexilc.sim.feedback import LinearFeedback  # noqa: E402
 
 
 def pinocchio_model(chain):

@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 
 from flexilc.errors import ConfigError
-from flexilc.feedback import LinearFeedback
 from flexilc.plant import TwoLinkElastic
 from flexilc.plant.two_link import accel
-from flexilc.reference import CosineReference
+from flexilc.reference.cosine import CosineReference
 from flexilc.sim import ClosedLoop, TimeGrid
+from flexilc.sim.feedback import LinearFeedback
 
 
 def test_energy_is_conserved_without_input_and_friction():

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from flexilc.experiment import Experiment
-from flexilc.io.runs import find_runs
+from flexilc.experiment.experiment import Experiment
+from flexilc.experiment.saved import find_runs
 from flexilc.plots import trials as trial_plots
 
 SHOWN = [1, 2, 5, 10, 20, 30]  # conf/reproduce.yaml's shown_trials

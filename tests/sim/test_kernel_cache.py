@@ -12,7 +12,7 @@ import pytest
 from numba.core.caching import _CacheLocator
 
 from flexilc.io.parquet import read_summary
-from flexilc.reference import _sample
+from flexilc.reference.cosine import _sample
 from flexilc.sim.kernel import kernels_for
 from tests.helpers.experiments import setup_for
 

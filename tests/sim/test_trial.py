@@ -4,7 +4,7 @@ from scipy.integrate import solve_ivp
 
 from flexilc.analysis.linearize import linearize
 from flexilc.config.compose import compose_config
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
 from flexilc.sim import ClosedLoop, TimeGrid
 
 
@@ -70,10 +70,10 @@ def test_a_plant_without_a_compiled_kernel_is_refused():
     from dataclasses import dataclass
 
     from flexilc.errors import ConfigError
-    from flexilc.feedback import LinearFeedback
     from flexilc.plant import PLANTS, TwoLinkElastic
-    from flexilc.reference import CosineReference
+    from flexilc.reference.cosine import CosineReference
     from flexilc.sim import ClosedLoop, TimeGrid
+    from flexilc.sim.feedback import LinearFeedback
 
     @dataclass(frozen=True)
     class FakeArm:

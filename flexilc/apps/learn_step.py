@@ -2,7 +2,7 @@
 
 The arm runs trial k with input v_k and logs it; :func:`learn_step` reads the log, adds it to a
 state directory and computes v_{k+1} with the configured learner, exactly as the driver loop
-(:func:`flexilc.driver.run_trials`) does between simulated trials. The learner never sees the
+(:func:`flexilc.run.driver.run_trials`) does between simulated trials. The learner never sees the
 simulator; a model-based learner uses its nominal model, linearised along the nominal trial
 under the measured trial's input v_k (the arm's rotor states are not measured).
 
@@ -21,13 +21,13 @@ import numpy as np
 import pandas as pd
 from omegaconf import OmegaConf
 
-from flexilc.driver import measured_errors
 from flexilc.errors import ConfigError
-from flexilc.experiment import Experiment
-from flexilc.history import History
+from flexilc.experiment.experiment import Experiment
+from flexilc.experiment.record import RUN_FILE, read_run_info
 from flexilc.io.atomic import atomic_path
 from flexilc.io.measured import MeasuredTrial, read_measured
-from flexilc.io.runinfo import RUN_FILE, read_run_info
+from flexilc.run.driver import measured_errors
+from flexilc.run.history import History
 
 STATE_FILE = "learner_state.npz"
 MEASURED_DIR = "measured"

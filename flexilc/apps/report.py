@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from flexilc.analysis.eq8 import eq8_sums
-from flexilc.experiment import Experiment
-from flexilc.io.runs import SavedRun
+from flexilc.experiment.experiment import Experiment
+from flexilc.experiment.saved import SavedRun
 
 HOLDS, FAILS, CONDITIONAL = "holds", "does not hold", "holds only under stated conditions"
 

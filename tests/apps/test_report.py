@@ -3,11 +3,11 @@
 import numpy as np
 from omegaconf import OmegaConf
 
-from flexilc.history import History
+from flexilc.apps.report import CONDITIONAL, FAILS, HOLDS, family_claims, trials_to, write_report
+from flexilc.experiment.record import write_run_info
+from flexilc.experiment.saved import find_runs
 from flexilc.io.parquet import write_history
-from flexilc.io.runinfo import write_run_info
-from flexilc.io.runs import find_runs
-from flexilc.report import CONDITIONAL, FAILS, HOLDS, family_claims, trials_to, write_report
+from flexilc.run.history import History
 
 
 def fake_run(root, learner, scenario, peaks, name=None):

@@ -4,7 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from flexilc.experiment import Experiment
+from flexilc.experiment.experiment import Experiment
 from tests.helpers.cli import cli
 
 

@@ -4,7 +4,7 @@ The command line and a notebook use the same object, so their numbers are the sa
 
     from flexilc import Experiment
     exp = Experiment.from_overrides("learner=pd_q_first", "trials=10")
-    history = exp.run()                 # flexilc.history.History
+    history = exp.run()                 # flexilc.run.history.History
     history.frame()                     # pandas view, equal to errors.parquet
     result = exp.analyze()              # flexilc.analysis.result.AnalysisResult
     exp.save(history, "outputs/notebook")
@@ -20,10 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from flexilc.driver import RunStatus, iterate_trials, run_trials
-from flexilc.history import History
 from flexilc.learners import Learner
-from flexilc.scenario import Scenario
+from flexilc.run.driver import RunStatus, iterate_trials, run_trials
+from flexilc.run.history import History
+from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
 
@@ -81,8 +81,8 @@ class Experiment:
 
     def run(self, on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None) -> History:
         """Run the trials on the true closed loop and keep them all in memory; the history carries the
-        run keys (see :func:`flexilc.driver.run_trials`; :meth:`run_to` streams to files instead)."""
-        from flexilc.memory import budget_bytes, check_memory, run_estimate
+        run keys (see :func:`flexilc.run.driver.run_trials`; :meth:`run_to` streams to files instead)."""
+        from flexilc.run.memory import budget_bytes, check_memory, run_estimate
 
         N, n = self.loop.grid.n_samples, self.loop.n_joints
         check_memory(run_estimate(self.trials, N, n), budget_bytes(self.memory_budget_gb),
@@ -100,7 +100,7 @@ class Experiment:
         from flexilc.analysis.analyze import analyze
         from flexilc.analysis.any_learner import analyze_any
         from flexilc.learners import HigherOrderILC
-        from flexilc.memory import budget_bytes, check_memory, q_filter_estimate, run_estimate
+        from flexilc.run.memory import budget_bytes, check_memory, q_filter_estimate, run_estimate
 
         trials = self.trials if trials is None else trials
         N, n = self.nominal.grid.n_samples, self.nominal.n_joints
@@ -141,9 +141,9 @@ class Experiment:
                planned: int) -> list[str]:
         """Feed ``trials`` (one-trial histories) to the Parquet and Rerun writers, then write run.json;
         ``planned`` is the number of trials the recording is laid out for."""
+        from flexilc.experiment.record import RUN_FILE, write_run_info
         from flexilc.io.parquet import ParquetWriter
         from flexilc.io.rerun_log import RecordingWriter
-        from flexilc.io.runinfo import RUN_FILE, write_run_info
 
         out_dir = Path(out_dir)
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -78,7 +78,7 @@ def suggest(trial, spec: TuneConfig) -> list[str]:
 def objective(overrides: list[str], spec: TuneConfig) -> tuple[float, str]:
     """Score of one parameter set: the worst joint's max|e_q| at trial ``spec.trial`` (rad), the largest
     over ``spec.seeds``; ``spec.diverged`` if a run diverges before it. Returns (score, how it ended)."""
-    from flexilc.experiment import Experiment
+    from flexilc.experiment.experiment import Experiment
 
     worst = 0.0
     for seed in spec.seeds:

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexilc.errors import LearnerError
-from flexilc.history import History
 from flexilc.learners import Learner
-from flexilc.scenario import Scenario
+from flexilc.run.history import History
+from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
 

@@ -7,8 +7,8 @@ import subprocess
 import pytest
 from omegaconf import OmegaConf
 
+from flexilc.apps.tune import load_spec, objective, tune
 from flexilc.errors import ConfigError
-from flexilc.tune import load_spec, objective, tune
 
 
 @pytest.mark.e2e  # a real study, then its preset run by the console script
@@ -43,7 +43,7 @@ def test_a_diverging_parameter_set_scores_the_penalty():
 def test_bad_studies_are_one_clear_error(tmp_path, monkeypatch):
     with pytest.raises(ConfigError, match="no tuning study 'nope'.*known: pd_q_first_disturbance"):
         load_spec("nope")
-    import flexilc.tune as t
+    import flexilc.apps.tune as t
     monkeypatch.setattr(t, "TUNE_DIR", tmp_path)
     (tmp_path / "typo.yaml").write_text("run: [learner=pd_q_first]\nparms: {}\n")
     with pytest.raises(ConfigError, match="parms"):

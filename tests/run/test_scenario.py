@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from flexilc.errors import ConfigError
-from flexilc.scenario import Scenario
+from flexilc.run.scenario import Scenario
 
 
 def test_measurement_noise_has_the_configured_std_and_sign_convention():

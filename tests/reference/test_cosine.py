@@ -1,6 +1,6 @@
 import numpy as np
 
-from flexilc.reference import CosineReference
+from flexilc.reference.cosine import CosineReference
 
 
 def test_paper_reference_values_and_derivatives():

@@ -1,6 +1,6 @@
 import numpy as np
 
-from flexilc.history import History
+from flexilc.run.history import History
 
 
 def test_metrics_per_trial_and_joint():

@@ -30,12 +30,12 @@ import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError
+from flexilc.experiment.record import RUN_FILE, read_run_info
+from flexilc.experiment.saved import KINDS, check_run
 from flexilc.io.atomic import atomic_path
 from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
-from flexilc.io.runinfo import RUN_FILE, read_run_info
-from flexilc.io.runs import KINDS, check_run
 from flexilc.io.schema import read_table
-from flexilc.text_table import aligned
+from flexilc.io.text_table import aligned
 
 OUT_DIR = "collected"
 RUN_KEYS = ("learner", "scenario", "seed")

@@ -2,8 +2,8 @@ import dataclasses
 
 import numpy as np
 
-from flexilc.driver import run_trials
 from flexilc.learners import NormOptimalILC
+from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 
 

@@ -36,7 +36,7 @@ def main(cfg):
 main()
 '''
 
-_FIRST_TRIAL = ("import time; t = time.perf_counter(); from flexilc.experiment import Experiment; "
+_FIRST_TRIAL = ("import time; t = time.perf_counter(); from flexilc.experiment.experiment import Experiment; "
                 "e = Experiment.from_overrides('learner=first_order', 'trials=1'); e.run(); "
                 "print(time.perf_counter() - t)")
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from flexilc.errors import ConfigError
-from flexilc.feedback import link_pd, motor_pd
+from flexilc.sim.feedback import link_pd, motor_pd
 
 
 def test_link_pd_forms_match_eq26(rng):

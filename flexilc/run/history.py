@@ -40,7 +40,7 @@ class History:
         Run keys (``learner``, ``scenario``, ``seed``) the outputs are labelled with.
     first_trial : int
         Number of the first kept trial (1 for a whole run; k for the one-trial histories that
-        :func:`flexilc.driver.iterate_trials` yields).
+        :func:`flexilc.run.driver.iterate_trials` yields).
     """
 
     t: np.ndarray

@@ -12,8 +12,8 @@ import pyarrow.parquet as pq
 from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError, DivergenceError
+from flexilc.experiment.record import RUN_FILE, read_run_info
 from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE, read_errors, read_summary
-from flexilc.io.runinfo import RUN_FILE, read_run_info
 from flexilc.io.schema import ERRORS, SUMMARY, DamagedFileError, check_columns
 
 

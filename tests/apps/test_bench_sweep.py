@@ -8,7 +8,7 @@ import pytest
 
 pytestmark = pytest.mark.e2e
 
-#: One job of the bench's summary-only sweep (flexilc/bench_sweep.py), run on its own.
+#: One job of the bench's summary-only sweep (flexilc/apps/bench_sweep.py), run on its own.
 SUMMARY_JOB = ["learner=first_order", "seed=0", "trials=30", "output.rerun=false", "output.histories=summary",
                "output.progress=never"]
 
