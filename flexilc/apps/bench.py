@@ -20,7 +20,7 @@ import numpy as np
 from flexilc.errors import DivergenceError
 from flexilc.sim import ClosedLoop
 
-C_SOURCE = Path(__file__).with_name("sim") / "kernel_c.c"
+C_SOURCE = Path(__file__).parents[1] / "sim" / "kernel_c.c"
 
 
 def _compile_c(workdir: Path):
