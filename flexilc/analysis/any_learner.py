@@ -3,7 +3,7 @@
 The eq. 7 analysis (lifted companion, spectral radius, frequency map) needs the law's A_i, B_i
 and Q. A learner that is only a ``next_input`` (the model-based laws, a user's ``_target_``
 class) is checked instead on the nominal trial map linearised along the first trial
-(:func:`flexilc.analysis.lifted.trial_model`): the learner runs against that linear model, which
+(:func:`flexilc.analysis.lifted.nominal_trial_ltv`): the learner runs against that linear model, which
 predicts e_k = e_1 − G v_k (e_dq from the model's state, e_ddq from its acceleration Jacobians); the
 prediction is set beside the nonlinear simulation on the nominal plant, and the worst
 one-trial ratio of predicted error norms is the monotonic bound. This says what the linearised,
@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from flexilc.analysis.lifted import trial_model
+from flexilc.analysis.lifted import nominal_trial_ltv
 from flexilc.analysis.result import AnalysisResult, worst_ratio
 from flexilc.analysis.steps import OnStep, Steps
 from flexilc.run.driver import run_trials, trial_errors
@@ -38,7 +38,7 @@ def predicted_errors(setup, trials: int, on_trial: Callable[[int], None] | None 
     loop, learner = setup.nominal, setup.learner
     x0 = loop.initial_state()
     N, n = loop.grid.n_samples, loop.n_joints
-    model = trial_model(loop, x0, np.zeros((N, n)))
+    model = nominal_trial_ltv(loop, x0, np.zeros((N, n)))
     first = model.trajectory
     e1 = trial_errors(loop, first.x, first.ddq, loop.reference.sample(loop.grid.t))
     vs, es, norms, max_abs = [], [], [], []

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from flexilc.analysis.convergence import recursion_blocks, small_companion
-from flexilc.analysis.linearize import linearize, link_response
+from flexilc.analysis.linearize import linearize_at_rest, link_response
 from flexilc.learners import HigherOrderILC
 from flexilc.sim import ClosedLoop
 
@@ -117,7 +117,7 @@ def frequency_map(loop: ClosedLoop, learner: HigherOrderILC, configurations: dic
     Q = q_gain(learner, omega)
     out = {}
     for name, q_star in configurations.items():
-        A, B = linearize(loop, q_star)
+        A, B = linearize_at_rest(loop, q_star)
 
         def response(w: np.ndarray, A=A, B=B) -> tuple[np.ndarray, np.ndarray]:
             """(H(jω), convergence factor) at the frequencies ``w`` (rad/s)."""

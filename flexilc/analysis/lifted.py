@@ -135,7 +135,7 @@ class LTVLifted:
         return self.D_eps.copy()
 
 
-def trial_model(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray) -> TrialModel:
+def nominal_trial_ltv(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray) -> TrialModel:
     """The LTV model of the trial of ``loop`` from ``x0`` under ``v`` (N·m, (N, n)), for an analysis:
     a trial that leaves the admissible set is a :class:`DivergenceError` of trial 1."""
     try:
@@ -146,7 +146,7 @@ def trial_model(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray) -> TrialModel:
 
 def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: np.ndarray) -> LTVLifted:
     """The learner's lifted channel along the trial of ``loop`` from ``x0`` under ``v`` (N·m, (N, n))."""
-    return LTVLifted(trial_model(loop, x0, v), learner.error.weights, learner.lead)
+    return LTVLifted(nominal_trial_ltv(loop, x0, v), learner.error.weights, learner.lead)
 
 
 def q_filter_matrix(learner: HigherOrderILC, N: int) -> np.ndarray | None:

@@ -23,7 +23,7 @@ def closed_loop_rhs(loop: ClosedLoop, x: np.ndarray, v: np.ndarray, qd: np.ndarr
     return np.concatenate([x[n:2 * n], ddq, x[3 * n:], ddth])
 
 
-def linearize(loop: ClosedLoop, q_star: np.ndarray, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+def linearize_at_rest(loop: ClosedLoop, q_star: np.ndarray, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the closed loop at rest at q* (rad, shape (n,)); shapes (4n, 4n) and (4n, n)."""
     n = loop.n_joints
     x0 = loop.plant.rest_state(np.asarray(q_star, float))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flexilc.analysis.linearize import linearize
+from flexilc.analysis.linearize import linearize_at_rest
 from flexilc.sim import ClosedLoop
 
 
@@ -42,6 +42,6 @@ def loop_step_limit(loop: ClosedLoop, poses: int = 8) -> tuple[float, float]:
     ``poses`` points of q_d(t) evenly spread over the trial (the modes change with the pose: on the
     paper's arm the limit is 0.0475 s at the start pose and 0.0326 s along the move)."""
     qd = loop.reference.sample(np.linspace(0.0, loop.grid.T, poses))[0]
-    lam = np.concatenate([np.linalg.eigvals(linearize(loop, q)[0]) for q in qd])
+    lam = np.concatenate([np.linalg.eigvals(linearize_at_rest(loop, q)[0]) for q in qd])
     decaying = lam[np.real(lam) < 0]
     return step_limit(lam), float(np.abs(decaying).max()) if decaying.size else 0.0

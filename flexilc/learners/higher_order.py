@@ -26,14 +26,18 @@ from flexilc.learners.q_filter import ZeroPhaseLowPass
 class ErrorSignal:
     """ε = w_q e_q + w_dq e_dq + w_ddq e_ddq, the error channel a learner uses.
 
+    The unit of ε is that of the signal with weight 1 (the weights carry the rest): rad/s² for
+    the paper's acceleration error (``third_order``, ``first_order``: w_ddq = 1, eq. 7), rad for the
+    position-based ``pd_q_*`` laws (w_q = 1, w_dq in s).
+
     Parameters
     ----------
     w_q : float
-        Weight on e_q = q_d − q, 1/s² (so ε has units of rad/s²).
+        Weight on e_q = q_d − q (rad).
     w_dq : float
-        Weight on e_dq = dq_d − dq, 1/s.
+        Weight on e_dq = dq_d − dq (rad/s).
     w_ddq : float
-        Weight on e_ddq = ddq_d − ddq, dimensionless.
+        Weight on e_ddq = ddq_d − ddq (rad/s²).
     """
 
     w_q: float = 0.0

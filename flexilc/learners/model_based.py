@@ -67,7 +67,7 @@ class ModelBasedILC:
         if not 0 < self.gain <= 1:
             raise ConfigError(f"learner.gain must be in (0, 1], got {self.gain}")
 
-    def trial_model(self, v: np.ndarray) -> TrialModel:
+    def model_for(self, v: np.ndarray) -> TrialModel:
         """The nominal model linearised for the trial that ran with input ``v`` (N·m, (N, n))."""
         if self.linearize == "once":
             if not self._once:
@@ -82,7 +82,7 @@ class ModelBasedILC:
     def next_input(self, past_inputs: Sequence[np.ndarray], past_errors: Sequence[np.ndarray]) -> np.ndarray:
         """v_{k+1} = v_k + γ·𝒬[Δv], Δv from :meth:`step` on the nominal model (see the class)."""
         v = past_inputs[0]
-        dv = self.step(self.trial_model(v), past_errors[0][0])
+        dv = self.step(self.model_for(v), past_errors[0][0])
         if self.q_filter is not None:
             dv = self.q_filter(dv)
         return v + self.gain * dv

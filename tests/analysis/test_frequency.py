@@ -3,7 +3,7 @@
 import numpy as np
 
 from flexilc.analysis.frequency import channel_response, convergence_factor, frequency_map, q_gain
-from flexilc.analysis.linearize import linearize, link_response
+from flexilc.analysis.linearize import linearize_at_rest, link_response
 from tests.helpers.experiments import setup_for
 
 
@@ -13,7 +13,7 @@ def test_peak_and_band_edges_do_not_depend_on_the_grid():
     q_start = loop.reference.sample(np.zeros(1))[0][0]
     coarse = frequency_map(loop, learner, {"start": q_start}, np.geomspace(0.05, np.pi / loop.grid.dt, 80), 2)["start"]
     fine_w = np.geomspace(3.0, 4.5, 20001)
-    A, B = linearize(loop, q_start)
+    A, B = linearize_at_rest(loop, q_start)
     fine = convergence_factor(learner, channel_response(learner, link_response(A, B, fine_w), fine_w, loop.grid.dt),
                               q_gain(learner, fine_w))
     assert abs(coarse["max"] - fine.max()) < 1e-7 and abs(coarse["omega_at_max"] - fine_w[np.argmax(fine)]) < 1e-3

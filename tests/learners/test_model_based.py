@@ -17,7 +17,7 @@ def nominal():
 
 def on_exact_model(learner, m, e1, trials):
     """Run ``learner`` against the LTI model ``m`` itself: e_k = e_1 − G v_k; returns ‖e_k‖₂."""
-    learner.trial_model = lambda v: m
+    learner.model_for = lambda v: m
     v, norms = np.zeros_like(e1), []
     for _ in range(trials):
         e = e1 - m.apply(v)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from flexilc.analysis.linearize import linearize
+from flexilc.analysis.linearize import linearize_at_rest
 from flexilc.config.compose import compose_config
 from flexilc.experiment.experiment import Experiment
 from flexilc.sim import ClosedLoop, TimeGrid
@@ -13,7 +13,7 @@ def test_default_closed_loop_is_stable(default_setup):
     and a long hold after the move settles instead of growing."""
     loop = default_setup.nominal
     for q in loop.reference.sample(np.linspace(0, 3, 7))[0]:
-        A, _ = linearize(loop, q)
+        A, _ = linearize_at_rest(loop, q)
         assert np.linalg.eigvals(A).real.max() < -0.1
     long = ClosedLoop(loop.plant, loop.feedback, loop.reference, TimeGrid(dt=1e-3, T=40.0))
     res = long.simulate(long.initial_state(), np.zeros((long.grid.n_samples, 2)))
@@ -24,7 +24,7 @@ def test_default_closed_loop_is_stable(default_setup):
 
 def test_paper_literal_feedback_is_unstable():
     loop = Experiment.from_config(compose_config(["feedback=paper_literal"])).nominal
-    A, _ = linearize(loop, loop.reference.sample(np.zeros(1))[0][0])
+    A, _ = linearize_at_rest(loop, loop.reference.sample(np.zeros(1))[0][0])
     assert np.linalg.eigvals(A).real.max() > 10
     res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
     assert not res.ok and 0 < res.bad_sample < loop.grid.n_samples
