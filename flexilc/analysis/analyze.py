@@ -25,9 +25,9 @@ from flexilc.run.scenario import Scenario
 RHO_TOL = 1e-9
 
 
-def default_configurations(setup) -> dict[str, np.ndarray]:
+def default_configurations(experiment) -> dict[str, np.ndarray]:
     """Start, middle and end of the reference, rad."""
-    loop = setup.nominal
+    loop = experiment.nominal
     t = np.array([0.0, 0.5 * loop.reference.t_end, loop.grid.T])
     qd = loop.reference.sample(t)[0]
     return {"start": qd[0], "middle": qd[1], "end": qd[2]}
@@ -58,16 +58,16 @@ def verdict(rho: float, bound: float, order: int, predicted_norms: np.ndarray, e
     return "converges asymptotically with transient growth", f"ρ = {rho:.4g} < 1 but {why}"
 
 
-def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
+def analyze(experiment, trials: int = 30, omega: np.ndarray | None = None,
             configurations: dict[str, np.ndarray] | None = None, on_step: OnStep | None = None) -> AnalysisResult:
-    """Run every check on ``setup`` (a :class:`flexilc.Experiment` with an eq. 7 learner).
+    """Run every check on ``experiment`` (a :class:`flexilc.Experiment` with an eq. 7 learner).
 
     ``on_step(done, total, label)`` is called as each step starts (:mod:`flexilc.analysis.steps`):
     the linearisation, ρ, each simulated and each predicted trial, ‖M_1‖₂ (first order) and the
     frequency map at each configuration.
     """
-    loop, learner = setup.nominal, setup.learner
-    configurations = configurations or default_configurations(setup)
+    loop, learner = experiment.nominal, experiment.learner
+    configurations = configurations or default_configurations(experiment)
     steps = Steps(2 + 2 * trials + (learner.order == 1) + len(configurations), on_step)
     timings = {}
     t0 = time.perf_counter()
@@ -124,7 +124,7 @@ def analyze(setup, trials: int = 30, omega: np.ndarray | None = None,
     K = simulated.n_trials
     track = np.abs(predicted["norm_e_q"][:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
     return AnalysisResult(
-        learner=setup.keys["learner"], order=learner.order, verdict=label, reason=reason, eq8_sum=eq8,
+        learner=experiment.keys["learner"], order=learner.order, verdict=label, reason=reason, eq8_sum=eq8,
         spectral_radius=rho, monotonic_bound=bound,
         frequency_map={
             "reference_band_rad_s": omega_ref,

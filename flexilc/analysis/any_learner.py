@@ -26,7 +26,7 @@ from flexilc.run.scenario import Scenario
 BOUND_HOW = "with the learner run against the nominal trial map linearised along trial 1 (v = 0)"
 
 
-def predicted_errors(setup, trials: int, on_trial: Callable[[int], None] | None = None) -> dict:
+def predicted_errors(experiment, trials: int, on_trial: Callable[[int], None] | None = None) -> dict:
     """Errors the linearised nominal model predicts for trials 1…K under the learner; ``on_trial(k)``
     is called after each predicted trial k (1-based), for progress.
 
@@ -35,7 +35,7 @@ def predicted_errors(setup, trials: int, on_trial: Callable[[int], None] | None 
     dict
         ``norm_e_q`` (K,) the 2-norm over the trial and both joints, rad; ``max_abs_e_q`` (K, n), rad.
     """
-    loop, learner = setup.nominal, setup.learner
+    loop, learner = experiment.nominal, experiment.learner
     x0 = loop.initial_state()
     N, n = loop.grid.n_samples, loop.n_joints
     model = nominal_trial_ltv(loop, x0, np.zeros((N, n)))
@@ -58,15 +58,15 @@ def predicted_errors(setup, trials: int, on_trial: Callable[[int], None] | None 
     return {"norm_e_q": np.array(norms), "max_abs_e_q": np.array(max_abs)}
 
 
-def analyze_any(setup, trials: int = 30, on_step: OnStep | None = None) -> AnalysisResult:
-    """Predicted against simulated error norms and a verdict, for the learner of ``setup`` (a
+def analyze_any(experiment, trials: int = 30, on_step: OnStep | None = None) -> AnalysisResult:
+    """Predicted against simulated error norms and a verdict, for the learner of ``experiment`` (a
     :class:`flexilc.Experiment`); eq. 8, ρ and the frequency map are left empty: they are defined
     for eq. 7 only. ``on_step(done, total, label)`` is called as each predicted and each simulated
     trial starts (:mod:`flexilc.analysis.steps`)."""
     t0 = time.perf_counter()
     steps = Steps(2 * trials, on_step)
-    predicted = predicted_errors(setup, trials, on_trial=steps.trials("predicting", trials))
-    simulated = run_trials(setup.nominal, setup.learner, Scenario(name="nominal"), trials, seed=0,
+    predicted = predicted_errors(experiment, trials, on_trial=steps.trials("predicting", trials))
+    simulated = run_trials(experiment.nominal, experiment.learner, Scenario(name="nominal"), trials, seed=0,
                            on_trial=steps.trials("simulating", trials))
     sim_norm = np.linalg.norm(simulated.errors[:, 0].reshape(simulated.n_trials, -1), axis=1)
     pred = predicted["norm_e_q"]
@@ -88,7 +88,7 @@ def analyze_any(setup, trials: int = 30, on_step: OnStep | None = None) -> Analy
     K = simulated.n_trials
     gap = np.abs(pred[:K] - sim_norm) / np.maximum(sim_norm, 1e-300)
     return AnalysisResult(
-        learner=setup.keys["learner"], order=setup.learner.order, verdict=label, reason=reason,
+        learner=experiment.keys["learner"], order=experiment.learner.order, verdict=label, reason=reason,
         monotonic_bound=monotonic,
         trials={
             "predicted_norm_e_q": pred.tolist(), "simulated_norm_e_q": sim_norm.tolist(),
