@@ -30,6 +30,9 @@ output:
   rerun: true          # write run.rrd (Rerun recording) beside the Parquet files
   histories: all       # errors.parquet keeps: all (every trial), last (the last trial), summary (none; summary.parquet only)
   progress: auto       # progress bar: auto (only on a terminal), always, never
+  sinks:               # where each finished trial goes (flexilc/experiment/sinks.py): name -> a class and its parameters
+    parquet: {_target_: flexilc.io.parquet.ParquetWriter, histories: "${output.histories}"}  # errors.parquet, summary.parquet
+    rerun: {_target_: flexilc.io.rerun_log.RecordingWriter, enabled: "${output.rerun}"}      # run.rrd
 
 hydra:
   job:

@@ -33,13 +33,17 @@ from flexilc.errors import ConfigError
 from flexilc.experiment.record import RUN_FILE, read_run_info
 from flexilc.experiment.saved import KINDS, check_run
 from flexilc.io.atomic import atomic_path
-from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE
-from flexilc.io.schema import read_table
+from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE
+from flexilc.io.schema import JOBS_FILE, read_table
 from flexilc.io.text_table import aligned
+from flexilc.run.outcome import COMPLETE, RUNNING, status_reason
 
 OUT_DIR = "collected"
 RUN_KEYS = ("learner", "scenario", "seed")
+#: A job's status when no run.json says otherwise (the run statuses are flexilc.run.outcome's).
 NOT_STARTED = "not started"
+#: A job whose run.json says complete although one of its files is missing or damaged.
+UNREADABLE = "unreadable"
 
 
 @dataclass
@@ -100,10 +104,10 @@ def scan_jobs(sweep_dir: Path) -> tuple[list[Job], list[str]]:
         saved = d / ".hydra" / "overrides.yaml"
         if overrides is None:
             overrides = list(OmegaConf.load(saved)) if saved.exists() else []
-        status = info.get("status", "running")
-        why = _reason(d, info, status, why if run is None else "")
-        if run is None and status == "complete":  # run.json says so, but a file is missing or unreadable
-            status = "unreadable"
+        status = info.get("status", RUNNING)
+        why = _reason(d, info, why if run is None else "")
+        if run is None and status == COMPLETE:  # run.json says so, but a file is missing or unreadable
+            status = UNREADABLE
         found.append(Job(num=job_info.get("num"), overrides=[str(o) for o in overrides], path=d, info=info,
                          status=status, reason=why, readable=run is not None))
     if planned is None:
@@ -122,20 +126,12 @@ def scan_jobs(sweep_dir: Path) -> tuple[list[Job], list[str]]:
     return jobs, swept
 
 
-def _reason(d: Path, info: dict, status: str, unreadable: str) -> str:
-    """Why a job is not complete, in its own words where run.json has them."""
+def _reason(d: Path, info: dict, unreadable: str) -> str:
+    """Why a job is not complete, in its run.json's words (:func:`~flexilc.run.outcome.status_reason`);
+    for a complete one, why a file is ``unreadable`` ("" if none is)."""
     if not (d / RUN_FILE).exists():
         return "no run.json: killed before the job started, or still starting"
-    if status == "diverged":
-        t = info.get("diverged_t") or 0.0
-        return f"trial {info.get('diverged_trial')} diverged at t = {t:.4f} s: {info.get('diverged_reason')}"
-    if status == "failed":
-        return str(info.get("error", "see run.json"))
-    if status == "interrupted":
-        return f"interrupted ({info.get('signal') or 'a signal'}) after {info.get('trials_completed', 0)} trials"
-    if status == "running":
-        return "run.json says running: still running, or killed before its outputs were complete"
-    return unreadable  # complete, unless a file is missing or unreadable
+    return status_reason({"status": RUNNING, **info}) or unreadable
 
 
 def _read_info(d: Path) -> dict:
@@ -261,7 +257,7 @@ def collect(sweep_dir: Path, histories: bool = False, out_dir: Path | None = Non
 def status_counts(jobs: list[Job]) -> str:
     """``127 complete, 1 diverged`` (complete first, then the others by count)."""
     counts = Counter(j.status for j in jobs)
-    order = sorted(counts, key=lambda s: (s != "complete", -counts[s], s))
+    order = sorted(counts, key=lambda s: (s != COMPLETE, -counts[s], s))
     return ", ".join(f"{counts[s]} {s}" for s in order)
 
 
@@ -283,7 +279,7 @@ def final_error_lines(jobs: list[Job], swept: list[str]) -> list[str]:
     rows = []
     for key in swept:
         for value, group in df.groupby(key, sort=True, dropna=False):
-            done = group[(group.status == "complete") & group.final_max_abs_e_q.notna()].final_max_abs_e_q
+            done = group[(group.status == COMPLETE) & group.final_max_abs_e_q.notna()].final_max_abs_e_q
             other = len(group) - len(done)
             median = f"{done.median():.4g}" if len(done) else "-"
             spread = f"{done.min():.4g} – {done.max():.4g}" if len(done) > 1 else ""
@@ -307,7 +303,7 @@ def sweep_report(sweep_dir: Path, shown: int = 10) -> list[str]:
         return [f"flexilc: sweep {sweep_dir}: {exc}"]
     if all(j.path is None for j in jobs):
         return []  # no job started (the check before the launch failed): nothing to report
-    lines = [incomplete_line(j) for j in jobs if j.status != "complete"]
+    lines = [incomplete_line(j) for j in jobs if j.status != COMPLETE]
     if len(lines) > shown:
         lines = [*lines[:shown], f"flexilc: … and {len(lines) - shown} more jobs not complete"]
     return [*lines, f"flexilc: sweep {sweep_dir}: {len(jobs)} jobs: {status_counts(jobs)}; "

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import os
 import sys
-import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
@@ -17,50 +14,46 @@ from omegaconf import DictConfig
 from flexilc.cli.progress import check_mode, progress
 from flexilc.cli.signals import StopRequest
 from flexilc.errors import ConfigError, DivergenceError, Interrupted
-from flexilc.experiment.record import RUN_FILE, read_run_info, write_run_info
-
-if TYPE_CHECKING:
-    from flexilc.run.driver import RunStatus
+from flexilc.experiment.record import RUN_FILE, RunRecord
+from flexilc.run.outcome import DIVERGED, INTERRUPTED, Outcome
 
 
-def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[RunStatus, dict]:
+def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Outcome, dict]:
     """Run the experiment of ``cfg``, streaming its outputs into ``out_dir``.
 
     ``job`` (Hydra's job number and overrides) is kept in run.json. Returns how it ended and the
-    run.json content. Raises ConfigError for bad values; run.json is written in every case.
+    final run.json content. Raises ConfigError for bad values; run.json is written in every case:
+    ``running`` first, then the final status once (:class:`~flexilc.experiment.record.RunRecord`).
     """
     from flexilc.config.build import run_keys  # the numeric core, imported where a job runs
     from flexilc.experiment.experiment import Experiment
+    from flexilc.experiment.sinks import check_sinks
 
     out_dir.mkdir(parents=True, exist_ok=True)
     if (out_dir / RUN_FILE).exists():
         raise ConfigError(f"{out_dir} holds another run's results ({RUN_FILE}); choose another hydra.run.dir")
-    started = time.perf_counter()
-    where = {**run_keys(cfg), "output_dir": str(out_dir), "job": job}
-    write_run_info(out_dir, {"status": "running", **where, "pid": os.getpid()})
+    stop = StopRequest()
+    record = RunRecord(out_dir, signal=lambda: stop.name or None, **run_keys(cfg), output_dir=str(out_dir), job=job)
+    record.start()
     try:
         exp = Experiment.from_config(cfg)
+        check_sinks(cfg.output)
     except ConfigError as exc:
-        write_run_info(out_dir, {"status": "failed", **where, "error": str(exc),
-                                 "wall_time_s": round(time.perf_counter() - started, 3)})
+        record.fail(str(exc))
         raise
     for message in exp.warnings:
         print(f"flexilc: warning: {message}", file=sys.stderr)
-    with StopRequest() as stop:  # a signal ends the run after the current trial; the writes complete
+    with stop:  # a signal ends the run after the current trial; the writes complete
         try:
             with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
                 outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, histories=cfg.output.histories,
-                                     on_trial=lambda k: bar.update(), should_stop=stop, job=job)
+                                     on_trial=lambda k: bar.update(), should_stop=stop, record=record)
         except Exception as exc:  # the outputs were dropped; say so instead of leaving `running`
-            write_run_info(out_dir, {"status": "failed", **where,
-                                     "error": f"{type(exc).__name__}: {exc}",
-                                     "wall_time_s": round(time.perf_counter() - started, 3)})
+            record.fail(f"{type(exc).__name__}: {exc}")
             raise
-        info = read_run_info(out_dir)  # complete; add what is known only now
-        info.update(wall_time_s=round(time.perf_counter() - started, 3), signal=stop.name or None)
-        write_run_info(out_dir, info)
-    if outcome.status == "interrupted":
-        raise Interrupted(f"{stop.name}: stopped after {outcome.trials_completed} of {exp.trials} trials, "
+    info = record.final
+    if outcome.status == INTERRUPTED:
+        raise Interrupted(f"{stop.name}: stopped after {info['trials_completed']} of {exp.trials} trials, "
                           f"which are written to {out_dir}")
     return outcome, info
 
@@ -68,12 +61,14 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ru
 def check_job(cfg: DictConfig, cache: dict) -> None:
     """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
     check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`,
-    with its ``cache``) and the outputs' (``output.histories``, ``output.progress``)."""
+    with its ``cache``) and the outputs' (``output.histories``, ``output.sinks``, ``output.progress``)."""
     from flexilc.config.build import check_run
+    from flexilc.experiment.sinks import check_sinks
     from flexilc.io.parquet import check_histories
 
     check_run(cfg, cache)
     check_histories(cfg.output.histories)
+    check_sinks(cfg.output)
     check_mode(cfg.output.progress)
 
 
@@ -139,10 +134,10 @@ class RunTask:
         hydra = HydraConfig.get()
         out_dir = Path(hydra.runtime.output_dir)
         outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)})
-        if outcome.status == "diverged":
+        K = info["trials_completed"]
+        if outcome.status == DIVERGED:
             raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,
-                                  f"{outcome.diverged_reason}; {outcome.trials_completed} finished trials kept in {out_dir}")
-        K = outcome.trials_completed
+                                  f"{outcome.diverged_reason}; {K} finished trials kept in {out_dir}")
         if self.quiet or hydra.mode == RunMode.MULTIRUN:
             m = np.array(info["max_abs_e_q_last"])
             print(f"flexilc: {info['learner']}/{info['scenario']}: {K} trials complete, "

@@ -18,11 +18,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
-
+from flexilc.experiment.record import RUN_FILE, RunRecord
 from flexilc.learners import Learner
-from flexilc.run.driver import RunStatus, iterate_trials, run_trials
+from flexilc.run.driver import iterate_trials, run_trials, sample_reference
 from flexilc.run.history import History
+from flexilc.run.outcome import Outcome
 from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
@@ -115,62 +115,60 @@ class Experiment:
 
     def save(self, history: History, out_dir: str | Path, rerun: bool = True, histories: str = "all", **info) -> list[str]:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet`` (the trials ``histories``
-        keeps: ``all``, ``last`` or ``summary`` for none), ``summary.parquet``, ``run.rrd`` (if ``rerun``) and
-        ``run.json`` (the run keys, status and ``info``); returns the file names."""
-        outcome = RunStatus(trials_completed=history.n_trials, **{k: getattr(history, k) for k in RunStatus().fields()})
-        return self._write(out_dir, history.trials(), outcome, rerun, histories, info,
+        keeps: ``all``, ``last`` or ``summary`` for none), ``summary.parquet``, ``run.rrd`` (if ``rerun``),
+        any other sink of the config's ``output.sinks`` (:mod:`flexilc.experiment.sinks`) and ``run.json``
+        (the run keys, the history's outcome and ``info``); returns the file names."""
+        empty = History.empty(history.t, history.reference, self.keys)
+        return self._write(RunRecord(out_dir), empty, history.trials(), history.outcome, rerun, histories, info,
                            planned=max(self.trials, history.n_trials))
 
     def run_to(self, out_dir: str | Path, rerun: bool = True, histories: str = "all",
                on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
-               **info) -> RunStatus:
+               record: RunRecord | None = None, **info) -> Outcome:
         """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
-        grow with ``trials`` (the command line's path); returns how the run ended."""
-        outcome = RunStatus()
-        trials = iterate_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, outcome, should_stop)
+        grow with ``trials`` (the command line's path); returns how the run ended. ``record`` is
+        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first)."""
+        reference = sample_reference(self.loop)
+        outcome = Outcome()
+        trials = iterate_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, outcome, should_stop,
+                                reference)
 
         def counted():
             for trial in trials:
                 yield trial
                 if on_trial is not None:
                     on_trial(trial.first_trial)
-        self._write(out_dir, counted(), outcome, rerun, histories, info, planned=self.trials)
+        empty = History.empty(self.loop.grid.t, reference, self.keys)
+        self._write(record or RunRecord(out_dir), empty, counted(), outcome, rerun, histories, info, planned=self.trials)
         return outcome
 
-    def _write(self, out_dir, trials, outcome: RunStatus, rerun: bool, histories: str, info: dict,
-               planned: int) -> list[str]:
-        """Feed ``trials`` (one-trial histories) to the Parquet and Rerun writers, then write run.json;
-        ``planned`` is the number of trials the recording is laid out for."""
-        from flexilc.experiment.record import RUN_FILE, write_run_info
-        from flexilc.io.parquet import ParquetWriter
-        from flexilc.io.rerun_log import RecordingWriter
+    def _write(self, record: RunRecord, empty: History, trials, outcome: Outcome, rerun: bool, histories: str,
+               info: dict, planned: int) -> list[str]:
+        """Feed ``trials`` (one-trial histories) to every output sink, then write the final run.json through
+        ``record``; ``empty`` is the run's grid and reference, ``planned`` the trials the outputs are laid
+        out for."""
+        from flexilc.experiment.sinks import build_sinks, output_config
 
-        out_dir = Path(out_dir)
+        out_dir = record.out_dir
         out_dir.mkdir(parents=True, exist_ok=True)
-        grid = self.loop.grid
-        empty = History.empty(grid.t, np.stack(self.loop.reference.sample(grid.t)), self.keys)
-        writers = [ParquetWriter(out_dir, self.keys, empty, histories)]
-        if rerun:
-            writers.append(RecordingWriter(out_dir, self.keys, empty.t, empty.reference, planned))
-        last = None
+        sinks = build_sinks(output_config(self.config, rerun, histories), out_dir, self.keys, empty, planned)
+        completed, last, files, added = 0, None, [], {}
         try:
             for trial in trials:
-                for writer in writers:
-                    writer.add(trial)
-                last = trial
-            files = writers[0].close()
-            if rerun:
-                files.append(writers[1].close().name)
-        except BaseException:  # a failed write included: no writer leaves a partial file behind
-            for writer in writers:
-                writer.abort()
+                for sink in sinks:
+                    sink.add(trial)
+                completed, last = completed + 1, trial
+            for sink in sinks:
+                names, fields = sink.close()
+                files += names
+                added.update(fields)
+        except BaseException:  # a failed write included: no sink leaves a partial file behind
+            for sink in sinks:
+                sink.abort()
             raise
-        if rerun:
-            info = {"rrd_footer": writers[1].footer, **info}
-        record = dict(self.keys, **outcome.fields(), output_dir=str(out_dir), trials_requested=self.trials,
-                      learner_order=self.learner.order, warnings=list(self.warnings),
-                      trials_completed=outcome.trials_completed, histories=histories, files=files)
+        fields = dict(self.keys, output_dir=str(out_dir), trials_requested=self.trials, learner_order=self.learner.order,
+                      warnings=list(self.warnings), trials_completed=completed, histories=histories, files=files)
         if last is not None:
-            record["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()
-        write_run_info(out_dir, {**record, **info})
+            fields["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()
+        record.finish(outcome, **{**fields, **added, **info})
         return [*files, RUN_FILE]

@@ -13,8 +13,9 @@ from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError, DivergenceError
 from flexilc.experiment.record import RUN_FILE, read_run_info
-from flexilc.io.parquet import ERRORS_FILE, JOBS_FILE, SUMMARY_FILE, read_errors, read_summary
-from flexilc.io.schema import ERRORS, SUMMARY, DamagedFileError, check_columns
+from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE, read_errors, read_summary
+from flexilc.io.schema import ERRORS, JOBS_FILE, SUMMARY, DamagedFileError, check_columns
+from flexilc.run.outcome import DIVERGED, READABLE, status_reason
 
 
 @dataclass
@@ -52,8 +53,6 @@ class SavedRun:
         return OmegaConf.load(self.path / ".hydra" / "config.yaml")
 
 
-#: Statuses of a run whose files are complete (a diverged run holds its finished trials).
-READABLE = ("complete", "diverged")
 #: The Parquet files of a run, and their declared columns.
 KINDS = {SUMMARY_FILE: SUMMARY, ERRORS_FILE: ERRORS}
 
@@ -74,10 +73,7 @@ def check_run(path: Path) -> tuple[SavedRun | None, str]:
         return None, f"{RUN_FILE} is not a flexilc run record"
     status = info["status"]
     if status not in READABLE:
-        why = {"running": "status running: still running, or killed before its outputs were complete",
-               "failed": f"status failed: {info.get('error', 'see run.json')}",
-               "interrupted": f"status interrupted after {info.get('trials_completed', 0)} trials"}
-        return None, why.get(status, f"status {status!r}")
+        return None, f"status {status}: {status_reason(info)}"
     if not info.get("trials_completed"):
         return None, f"status {status} with no finished trial ({info.get('diverged_reason') or 'nothing to show'})"
     for name in KINDS if info.get("histories", "all") != "summary" else (SUMMARY_FILE,):
@@ -129,7 +125,7 @@ def find_runs(root: Path, report=None) -> list[SavedRun]:
     runs, skipped = scan_runs(root)
     for path, why in skipped if runs and report is not None else ():  # with none readable, the error says why
         report(path, why)
-    if not runs and skipped and all(why.startswith("status diverged") for _, why in skipped):
+    if not runs and skipped and all(why.startswith(f"status {DIVERGED}") for _, why in skipped):
         info = read_run_info(skipped[0][0])
         raise DivergenceError(info.get("diverged_trial") or 1, info.get("diverged_t") or 0.0,
                               f"{info.get('diverged_reason')}; no finished trial to draw in {root}")

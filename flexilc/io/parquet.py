@@ -35,8 +35,6 @@ ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
 ROW_GROUP_TRIALS = 16
 SUMMARY_FILE = "summary.parquet"
-#: The jobs table of a collected sweep (flexilc.apps.collect); its folder is not a run.
-JOBS_FILE = "jobs.parquet"
 #: Output levels of ``output.histories``: which trials errors.parquet keeps.
 HISTORIES = ("all", "last", "summary")
 
@@ -70,11 +68,9 @@ def summary_columns(history: History) -> dict[str, np.ndarray]:
     n = history.n_joints
     trial, joint = np.meshgrid(history.trial_numbers, np.arange(1, n + 1), indexing="ij")
     columns = {"trial": trial.ravel().astype(np.int32), "joint": joint.ravel().astype(np.int8)}
-    max_abs = np.abs(history.errors).max(axis=2)  # (K, signal, n): History.max_abs and .rms for every signal at once
-    rms = np.sqrt(np.mean(history.errors ** 2, axis=2))
-    for i, name in enumerate(SIGNALS):
-        columns[f"max_abs_{name}"] = max_abs[:, i].ravel()
-        columns[f"rms_{name}"] = rms[:, i].ravel()
+    for i, name in enumerate(SIGNALS):  # the history's own maxima and RMS, computed once per trial
+        columns[f"max_abs_{name}"] = history.max_abs_all[:, i].ravel()
+        columns[f"rms_{name}"] = history.rms_all[:, i].ravel()
     return columns
 
 
@@ -84,7 +80,8 @@ def summary_table(history: History, keys: dict) -> pa.Table:
 
 
 class ParquetWriter:
-    """errors.parquet and summary.parquet of a run, written one trial at a time.
+    """errors.parquet and summary.parquet of a run, written one trial at a time (an output sink,
+    :class:`flexilc.experiment.sinks.Sink`).
 
     ``add`` appends a trial's rows to errors.parquet, in row groups of :data:`ROW_GROUP_TRIALS`
     trials (so memory does not grow with the trials: the file's footer keeps about 1 KB of
@@ -121,8 +118,9 @@ class ParquetWriter:
             self._writer.write_table(table)
         self._pending.clear()
 
-    def close(self) -> list[str]:
-        """Write what is held back and summary.parquet, rename the files into place; returns their names."""
+    def close(self) -> tuple[list[str], dict]:
+        """Write what is held back and summary.parquet, rename the files into place; returns their names
+        (and no run.json field)."""
         if not self._summaries:  # no finished trial: empty tables with the full schema
             self.add(self.empty)
         files = [SUMMARY_FILE]
@@ -140,7 +138,7 @@ class ParquetWriter:
         except BaseException:
             self.abort()
             raise
-        return files
+        return files, {}
 
     def abort(self) -> None:
         """Drop what was written (an error mid-run, a failed write)."""
@@ -156,7 +154,7 @@ def write_history(out_dir: Path, history: History, keys: dict, histories: str = 
     writer = ParquetWriter(out_dir, keys, empty=history, histories=histories)
     for trial in history.trials():
         writer.add(trial)
-    return writer.close()
+    return writer.close()[0]
 
 
 def read_errors(run_dir: Path) -> pd.DataFrame:

@@ -201,7 +201,8 @@ FOOTER_MAX_TRIALS = 100
 
 
 class RecordingWriter:
-    """run.rrd of a run, written one trial at a time (Rerun streams to the file as it is logged).
+    """run.rrd of a run, written one trial at a time (Rerun streams to the file as it is logged); an
+    output sink (:class:`flexilc.experiment.sinks.Sink`).
 
     Parameters
     ----------
@@ -210,11 +211,10 @@ class RecordingWriter:
     keys : dict
         Run keys ``learner``, ``scenario``, ``seed``; they and the directory name make the
         recording's name shown in the viewer.
-    t : ndarray, shape (N,)
-        Sample times, s.
-    reference : ndarray, shape (3, N, n)
-        q_d, dq_d, ddq_d.
-    n_trials : int
+    empty : History
+        The run's grid ``t`` (N,), s, and ``reference`` (3, N, n), q_d, dq_d, ddq_d (q_d is logged
+        once): a History with no trial (only these two are read).
+    planned : int
         Trials planned (trial paths are padded and coloured for this many). Up to
         :data:`FOOTER_MAX_TRIALS` the file gets Rerun's footer (a chunk index for fast random
         access, which ``rerun rrd verify`` checks); beyond, none: the footer's index is held in memory
@@ -224,17 +224,18 @@ class RecordingWriter:
     naming run.rrd and the reason, at the next trial or at :meth:`close` (see :func:`save_to`).
     """
 
-    def __init__(self, out_dir: Path, keys: dict, t: np.ndarray, reference: np.ndarray, n_trials: int):
+    def __init__(self, out_dir: Path, keys: dict, empty: History, planned: int):
         out_dir = Path(out_dir)
+        t, reference = empty.t, empty.reference
         self.file = PipedFile(out_dir / RRD_FILE)
-        self.t, self.n, self.n_trials = t, reference.shape[2], n_trials
+        self.t, self.n, self.n_trials = t, reference.shape[2], planned
         self.rec = rr.RecordingStream(application_id=APPLICATION_ID, recording_id=uuid.uuid4())
-        self.footer = n_trials <= FOOTER_MAX_TRIALS
-        save_to(self.rec, self.file, default_blueprint=blueprint(self.n, n_trials), write_footer=self.footer)
+        self.footer = planned <= FOOTER_MAX_TRIALS
+        save_to(self.rec, self.file, default_blueprint=blueprint(self.n, planned), write_footer=self.footer)
         name = run_name(keys, out_dir)
         self.rec.send_recording_name(name)
         self.rec.log(RUN_LABEL, rr.TextDocument(f"**{name}**", media_type=rr.MediaType.MARKDOWN), static=True)
-        self.colors = trial_colors(n_trials)
+        self.colors = trial_colors(planned)
         self.time = rr.TimeColumn("time", duration=t)
         self.bar_width = np.full(t.shape, t[1] - t[0] if t.size > 1 else 1.0, dtype=np.float32)
         self.metrics: dict[str, list[np.ndarray]] = {"max_abs_e_q": [], "rms_e_q": []}
@@ -263,8 +264,9 @@ class RecordingWriter:
         self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
         self.file.check()
 
-    def close(self) -> Path:
-        """Log the per-trial metrics, finish the file and rename it into place."""
+    def close(self) -> tuple[list[str], dict]:
+        """Log the per-trial metrics, finish the file and rename it into place; returns its name and the
+        run.json field ``rrd_footer`` (whether it has Rerun's footer)."""
         K = len(self.metrics["max_abs_e_q"])
         trials = np.arange(1, K + 1)
         trial = rr.TimeColumn("trial", sequence=trials)
@@ -279,7 +281,7 @@ class RecordingWriter:
                     self.rec.log(f"per_trial/digits_{name}/joint_{j + 1}/{trial_label(k, self.n_trials)}",
                                  rr.BarChart([value], abscissa=[k], widths=[DIGITS_BAR_WIDTH],
                                              color=self.colors[min(k, self.n_trials) - 1]), static=True)
-        return finish(self.rec, self.file)
+        return [finish(self.rec, self.file).name], {"rrd_footer": self.footer}
 
     def abort(self) -> None:
         """Drop the recording (an error mid-run)."""
@@ -289,7 +291,7 @@ class RecordingWriter:
 
 def write_recording(out_dir: Path, history: History, keys: dict) -> Path:
     """Write run.rrd of a whole history into ``out_dir`` and return its path (see :class:`RecordingWriter`)."""
-    writer = RecordingWriter(out_dir, keys, history.t, history.reference, max(history.n_trials, 1))
+    writer = RecordingWriter(out_dir, keys, history, max(history.n_trials, 1))
     for trial in history.trials():
         writer.add(trial)
-    return writer.close()
+    return Path(out_dir) / writer.close()[0][0]

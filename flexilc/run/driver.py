@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 
 import numpy as np
 
 from flexilc.errors import LearnerError
 from flexilc.learners import Learner
 from flexilc.run.history import History
+from flexilc.run.outcome import INTERRUPTED, Outcome
 from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop
 
@@ -21,33 +21,21 @@ def measured_errors(ref, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.n
     return np.stack([qd - q, dqd - dq, ddqd - ddq])
 
 
-def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref: tuple) -> np.ndarray:
-    """(e_q, e_dq, e_ddq) = desired minus true, shape (3, N, n), for states x (N, 4n) and ddq (N, n)."""
+def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref) -> np.ndarray:
+    """(e_q, e_dq, e_ddq) = desired minus true, shape (3, N, n), for states x (N, 4n) and ddq (N, n);
+    ``ref`` = (q_d, dq_d, ddq_d) on the same samples (a tuple, or an array of shape (3, N, n))."""
     n = loop.n_joints
     return measured_errors(ref, x[:, :n], x[:, n:2 * n], ddq)
 
 
-@dataclass
-class RunStatus:
-    """How a run of trials ended, filled in by :func:`iterate_trials` as it goes.
-
-    ``status`` is ``complete``, ``diverged`` (``diverged_trial``, ``diverged_t``, ``diverged_reason``)
-    or ``interrupted``; ``trials_completed`` counts the finished trials.
-    """
-
-    status: str = "complete"
-    trials_completed: int = 0
-    diverged_trial: int | None = None
-    diverged_t: float | None = None
-    diverged_reason: str | None = None
-
-    def fields(self) -> dict:
-        """The History fields: status and the divergence details."""
-        return {k: getattr(self, k) for k in ("status", "diverged_trial", "diverged_t", "diverged_reason")}
+def sample_reference(loop: ClosedLoop) -> np.ndarray:
+    """(q_d, dq_d, ddq_d) of the loop's reference at its grid's samples, shape (3, N, n): rad, rad/s, rad/s²."""
+    return np.stack(loop.reference.sample(loop.grid.t))
 
 
 def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
-                   outcome: RunStatus | None = None, should_stop: Callable[[], bool] | None = None) -> Iterator[History]:
+                   outcome: Outcome | None = None, should_stop: Callable[[], bool] | None = None,
+                   reference: np.ndarray | None = None) -> Iterator[History]:
     """The one driver loop: run ``trials`` learning trials on the (true) closed loop, yielding each
     finished trial as a one-trial :class:`History` (``first_trial`` = its number). Only the learner's
     p past trials are kept, so memory does not grow with ``trials``.
@@ -64,19 +52,21 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
         Number of trials, ≥ 1; the first runs with v = 0.
     seed : int
         Seed of the measurement noise; the same seed gives the same run.
-    outcome : RunStatus, optional
+    outcome : Outcome, optional
         Filled in with how the run ended: on divergence ``diverged`` with the trial and time (the
         diverged trial is not yielded); a :class:`~flexilc.errors.LearnerError` from the learner
         ends the run the same way, with the trial it could not compute and t = 0.
     should_stop : callable, optional
         Asked before each trial; when it returns True the run ends there as ``interrupted``
         (a SIGINT or SIGTERM, for instance).
+    reference : ndarray, shape (3, N, n), optional
+        The reference on the grid, :func:`sample_reference` (sampled here when not given); every
+        yielded History carries it.
     """
-    outcome = RunStatus() if outcome is None else outcome
+    outcome = Outcome() if outcome is None else outcome
     rng = np.random.default_rng(seed)
     grid = loop.grid
-    ref = loop.reference.sample(grid.t)
-    reference = np.stack(ref)
+    reference = sample_reference(loop) if reference is None else reference
     x0 = loop.initial_state(scenario.delta)
     n = loop.n_joints
     inputs: list[np.ndarray] = []  # v_k, v_{k-1}, ... most recent first, at most p
@@ -84,7 +74,7 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
     v = np.zeros((grid.n_samples, n))
     for k in range(1, trials + 1):
         if should_stop is not None and should_stop():
-            outcome.status = "interrupted"
+            outcome.status = INTERRUPTED
             return
         result = loop.simulate(x0, v)
         if not result.ok:
@@ -92,11 +82,9 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
             q = result.x[j, :n]
             reason = ("non-finite state" if not np.all(np.isfinite(result.x[j])) or not np.all(np.isfinite(result.ddq[j]))
                       else f"|q| = {np.abs(q).max():.3g} rad beyond the bound {loop.q_bound:g} rad")
-            outcome.status, outcome.diverged_trial, outcome.diverged_t = "diverged", k, float(grid.t[j])
-            outcome.diverged_reason = reason
+            outcome.diverge(k, float(grid.t[j]), reason)
             return
-        e = trial_errors(loop, result.x, result.ddq, ref)
-        outcome.trials_completed = k
+        e = trial_errors(loop, result.x, result.ddq, reference)
         yield History(t=grid.t, x=result.x[None], ddq=result.ddq[None], u=result.u[None], v=v[None], errors=e[None],
                       reference=reference, first_trial=k)
         inputs.insert(0, v)
@@ -106,8 +94,7 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
             try:
                 v = learner.next_input(inputs, measured)
             except LearnerError as exc:
-                outcome.status, outcome.diverged_trial, outcome.diverged_t = "diverged", k + 1, 0.0
-                outcome.diverged_reason = f"the learner could not compute the input of trial {k + 1}: {exc}"
+                outcome.diverge(k + 1, 0.0, f"the learner could not compute the input of trial {k + 1}: {exc}")
                 return
 
 
@@ -116,18 +103,18 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
     """All trials of :func:`iterate_trials` in one :class:`History` (memory grows with the trials).
 
     ``on_trial(k)`` is called after each finished trial k (1-based), for progress. The history's
-    ``status`` says how the run ended (see :class:`RunStatus`); on divergence the diverged trial is
-    reported but not kept.
+    ``outcome`` says how the run ended (see :class:`~flexilc.run.outcome.Outcome`); on divergence the
+    diverged trial is reported but not kept.
     """
-    outcome = RunStatus()
+    outcome = Outcome()
+    reference = sample_reference(loop)
     kept = []
-    for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop):
+    for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop, reference):
         kept.append(trial)
         if on_trial is not None:
             on_trial(trial.first_trial)
-    ref = np.stack(loop.reference.sample(loop.grid.t))
     if not kept:
-        return History.empty(loop.grid.t, ref, **outcome.fields())
+        return History.empty(loop.grid.t, reference, outcome=outcome)
     return History(t=loop.grid.t, x=np.concatenate([h.x for h in kept]), ddq=np.concatenate([h.ddq for h in kept]),
                    u=np.concatenate([h.u for h in kept]), v=np.concatenate([h.v for h in kept]),
-                   errors=np.concatenate([h.errors for h in kept]), reference=ref, **outcome.fields())
+                   errors=np.concatenate([h.errors for h in kept]), reference=reference, outcome=outcome)

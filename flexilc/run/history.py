@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
+
+from flexilc.run.outcome import Outcome
 
 SIGNALS = ("e_q", "e_dq", "e_ddq")
 
@@ -29,13 +32,9 @@ class History:
         True (e_q, e_dq, e_ddq) = desired minus true signal, before measurement noise.
     reference : ndarray, shape (3, N, n)
         q_d (rad), dq_d (rad/s), ddq_d (rad/s²) at the samples.
-    status : str
-        ``complete``, ``diverged`` or ``interrupted`` (stopped by a signal after K trials).
-    diverged_trial : int or None
-        1-based trial that diverged (not among the K kept).
-    diverged_t : float or None
-        Time of its first inadmissible sample, s.
-    diverged_reason : str or None
+    outcome : Outcome
+        How the run ended (``complete``, ``diverged`` with the trial that diverged, not among the K
+        kept, or ``interrupted`` after K trials); :attr:`status` and the ``diverged_*`` properties read it.
     keys : dict
         Run keys (``learner``, ``scenario``, ``seed``) the outputs are labelled with.
     first_trial : int
@@ -50,12 +49,29 @@ class History:
     v: np.ndarray
     errors: np.ndarray
     reference: np.ndarray
-    status: str = "complete"
-    diverged_trial: int | None = None
-    diverged_t: float | None = None
-    diverged_reason: str | None = None
+    outcome: Outcome = field(default_factory=Outcome)
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     first_trial: int = 1
+
+    @property
+    def status(self) -> str:
+        """``complete``, ``diverged`` or ``interrupted`` (:class:`~flexilc.run.outcome.Outcome`)."""
+        return self.outcome.status
+
+    @property
+    def diverged_trial(self) -> int | None:
+        """1-based trial that diverged (not among the kept ones), or None."""
+        return self.outcome.diverged_trial
+
+    @property
+    def diverged_t(self) -> float | None:
+        """Time of the diverged trial's first inadmissible sample, s, or None."""
+        return self.outcome.diverged_t
+
+    @property
+    def diverged_reason(self) -> str | None:
+        """What the diverged trial did (a non-finite state, an angle beyond the bound, the learner's error), or None."""
+        return self.outcome.diverged_reason
 
     @property
     def n_trials(self) -> int:
@@ -67,13 +83,13 @@ class History:
         return self.v.shape[2]
 
     @classmethod
-    def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None, **status) -> History:
-        """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n); ``status`` sets
-        ``status`` and the divergence fields."""
+    def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None,
+              outcome: Outcome | None = None) -> History:
+        """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n), ending as ``outcome``."""
         N, n = reference.shape[1], reference.shape[2]
         return cls(t=t, x=np.empty((0, N, 4 * n)), ddq=np.empty((0, N, n)), u=np.empty((0, N, n)),
                    v=np.empty((0, N, n)), errors=np.empty((0, 3, N, n)), reference=reference,
-                   keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}), **status)
+                   outcome=outcome or Outcome(), keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}))
 
     @property
     def trial_numbers(self) -> np.ndarray:
@@ -87,13 +103,24 @@ class History:
                           errors=self.errors[i:i + 1], reference=self.reference, keys=self.keys,
                           first_trial=self.first_trial + i)
 
+    @cached_property
+    def max_abs_all(self) -> np.ndarray:
+        """max_t |e| per trial, error signal (:data:`SIGNALS`) and joint, shape (K, 3, n); computed once,
+        so every output of a trial (summary.parquet, run.rrd, run.json) shares it."""
+        return np.abs(self.errors).max(axis=2)
+
+    @cached_property
+    def rms_all(self) -> np.ndarray:
+        """RMS over the trial per trial, error signal and joint, shape (K, 3, n); computed once."""
+        return np.sqrt(np.mean(self.errors ** 2, axis=2))
+
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""
-        return np.abs(self.errors[:, SIGNALS.index(signal)]).max(axis=1)
+        return self.max_abs_all[:, SIGNALS.index(signal)]
 
     def rms(self, signal: str = "e_q") -> np.ndarray:
         """RMS over the trial per trial and joint, shape (K, n)."""
-        return np.sqrt(np.mean(self.errors[:, SIGNALS.index(signal)] ** 2, axis=1))
+        return self.rms_all[:, SIGNALS.index(signal)]
 
     def long_columns(self) -> dict[str, np.ndarray]:
         """The columns of ``errors.parquet`` without the run keys, one row per (trial, k, joint):

@@ -27,7 +27,7 @@ def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path
     assert "3 jobs (1 complete, 1 not started, 1 running)" in res.stdout
     lines = res.stderr.splitlines()
     assert len(lines) == 2
-    assert lines[0].startswith("flexilc: job 1 running: run.json says running: still running, or killed")
+    assert lines[0].startswith("flexilc: job 1 running: still running, or killed")
     assert lines[1].startswith("flexilc: job 2 not started: the sweep ended before this job started (learner=pd_q_first trials=3")
     jobs = pd.read_parquet(sweep / "collected" / "jobs.parquet")
     assert list(jobs.status) == ["complete", "running", "not started"] and list(jobs.trials) == [3, 2000, 3]

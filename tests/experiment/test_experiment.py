@@ -61,3 +61,25 @@ def test_experiment_from_python_objects_runs_like_from_config():
     with pytest.raises(AttributeError, match="no attribute"):
         import flexilc
         flexilc.Experimen  # noqa: B018
+
+
+def test_run_to_samples_the_reference_once_and_each_trials_maxima_once(tmp_path, monkeypatch, default_setup):
+    """The driver, the sinks and run.json share one sampled reference per run and one max|e| per trial."""
+    import dataclasses
+    import json
+    from functools import cached_property
+
+    from flexilc.run.history import History
+    exp = dataclasses.replace(default_setup, trials=3)
+    N = exp.loop.grid.n_samples
+    reference_class, sampled, computed = type(exp.loop.reference), [], []
+    sample, maxima = reference_class.sample, History.max_abs_all.func
+    monkeypatch.setattr(reference_class, "sample", lambda self, t: sampled.append(len(t)) or sample(self, t))
+    counted = cached_property(lambda self: computed.append(self.first_trial) or maxima(self))
+    counted.__set_name__(History, "max_abs_all")
+    monkeypatch.setattr(History, "max_abs_all", counted)
+    exp.run_to(tmp_path)  # Parquet and Rerun: both read each trial's maxima, as run.json reads the last one's
+    assert sampled.count(N) == 1 and computed == [1, 2, 3]
+    summary = pd.read_parquet(tmp_path / "summary.parquet")
+    last = summary[summary.trial == 3].sort_values("joint").max_abs_e_q.tolist()
+    assert json.loads((tmp_path / "run.json").read_text())["max_abs_e_q_last"] == last

@@ -13,3 +13,13 @@ def test_metrics_per_trial_and_joint():
     np.testing.assert_array_equal(h.max_abs("e_q"), [[3, 0], [0, 2]])
     np.testing.assert_allclose(h.rms("e_q"), [[np.sqrt(10 / 4), 0], [0, 2]])
     assert h.n_trials == 2 and h.n_joints == 2
+
+
+def test_an_empty_history_carries_its_grid_reference_and_outcome():
+    from flexilc.run.outcome import Outcome
+    outcome = Outcome()
+    outcome.diverge(1, 0.25, "non-finite state")
+    h = History.empty(np.arange(3) * 0.1, np.ones((3, 3, 2)), {"learner": "a", "scenario": "b", "seed": 1}, outcome)
+    assert h.n_trials == 0 and h.n_joints == 2 and h.x.shape == (0, 3, 8) and h.max_abs("e_q").shape == (0, 2)
+    assert (h.status, h.diverged_trial, h.diverged_t, h.diverged_reason) == ("diverged", 1, 0.25, "non-finite state")
+    assert h.outcome is outcome and History.empty(h.t, h.reference).status == "complete"

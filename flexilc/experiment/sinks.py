@@ -1,0 +1,120 @@
+"""Output sinks: where a run's finished trials go, one trial at a time.
+
+Each entry of ``output.sinks`` (conf/config.yaml) names a class by ``_target_``; a run builds every
+enabled one and feeds them alike, so Parquet, Rerun and a format of your own are peers::
+
+    output:
+      sinks:
+        parquet: {_target_: flexilc.io.parquet.ParquetWriter, histories: ${output.histories}}
+        rerun: {_target_: flexilc.io.rerun_log.RecordingWriter, enabled: ${output.rerun}}
+
+A sink is built with the entry's other keys as parameters, plus those of the standard arguments
+(:data:`STANDARD`) that its constructor names; ``enabled: false`` leaves it out. Adding a format is
+one class with the :class:`Sink` methods and one entry, e.g. ``+output.sinks.csv._target_=my_pkg.CsvSink``.
+"""
+
+from __future__ import annotations
+
+import copy
+import inspect
+from pathlib import Path
+from typing import Protocol
+
+from omegaconf import DictConfig, OmegaConf
+
+from flexilc.errors import ConfigError
+from flexilc.run.history import History
+
+#: The arguments a sink's constructor may name, and what they are: ``out_dir`` (Path, the run
+#: directory), ``keys`` (dict, the run keys ``learner``, ``scenario``, ``seed``), ``empty`` (a
+#: History with no trial: the grid ``t``, the ``reference``), ``planned`` (int, the trials the run is
+#: laid out for) and ``output`` (the ``output`` config node).
+STANDARD = ("out_dir", "keys", "empty", "planned", "output")
+
+
+class Sink(Protocol):
+    """What a run's outputs are written through."""
+
+    def add(self, trial: History) -> None:
+        """Take one finished trial (a one-trial History; ``trial.first_trial`` is its number)."""
+
+    def close(self) -> tuple[list[str], dict]:
+        """Finish the files after the last trial; return their names (in the run directory) and the
+        fields this sink adds to run.json (e.g. ``{"rrd_footer": True}``)."""
+
+    def abort(self) -> None:
+        """Drop what was written (an error mid-run): no partial file is left behind."""
+
+
+def output_config(config: DictConfig | None, rerun: bool, histories: str) -> DictConfig:
+    """The ``output`` node the sinks are built from: the run config's (``conf/config.yaml``'s for an
+    Experiment built from Python objects), with ``output.rerun`` = ``rerun`` and ``output.histories`` =
+    ``histories`` (:meth:`Experiment.save <flexilc.experiment.experiment.Experiment.save>`'s arguments).
+
+    A copy of the whole config, so that entries may interpolate any of it (``${output.histories}``).
+    """
+    if config is None:
+        from flexilc.config.compose import CONFIG_DIR, CONFIG_NAME
+
+        config = OmegaConf.load(Path(CONFIG_DIR) / f"{CONFIG_NAME}.yaml")
+    config = copy.deepcopy(config)
+    config.output.rerun, config.output.histories = rerun, histories
+    return config.output
+
+
+def _entries(output: DictConfig) -> dict:
+    """The enabled entries of ``output.sinks``, each as ``(the class with its own parameters, the standard
+    arguments it takes)``, built from nothing: refuses an entry without ``_target_``, a class that cannot
+    be imported, lacks a :class:`Sink` method or does not take the entry's parameters."""
+    from hydra.errors import InstantiationException
+    from hydra.utils import instantiate
+
+    entries = {}
+    for name, spec in output.sinks.items():
+        if not isinstance(spec, DictConfig) or "_target_" not in spec:
+            raise ConfigError(f"output.sinks.{name} must name a class with _target_, got {spec}")
+        params = OmegaConf.to_container(spec, resolve=True)
+        if not params.pop("enabled", True):
+            continue
+        try:
+            partial = instantiate(params, _partial_=True, _convert_="all")  # imports the class, calls nothing
+        except InstantiationException:
+            raise ConfigError(f"output.sinks.{name}._target_: cannot import {spec._target_!r}") from None
+        missing = [m for m in ("add", "close", "abort") if not callable(getattr(partial.func, m, None))]
+        if missing:
+            raise ConfigError(f"output.sinks.{name}._target_ {spec._target_} has no {', '.join(missing)} "
+                              "(flexilc.experiment.sinks.Sink)")
+        signature = inspect.signature(partial.func)
+        takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in signature.parameters.values())
+        standard = [k for k in STANDARD if takes_any or k in signature.parameters]
+        try:
+            signature.bind(**partial.keywords, **dict.fromkeys(standard))
+        except TypeError as exc:
+            raise ConfigError(f"output.sinks.{name} ({spec._target_}): {exc}") from None
+        entries[name] = partial, standard
+    return entries
+
+
+def check_sinks(output: DictConfig) -> None:
+    """Refuse ``output.sinks`` entries that :func:`build_sinks` would refuse, building none."""
+    _entries(output)
+
+
+def build_sinks(output: DictConfig, out_dir: Path, keys: dict, empty: History, planned: int) -> list[Sink]:
+    """Every enabled sink of ``output.sinks``, in its order, for a run in ``out_dir`` (see :data:`STANDARD`).
+
+    Raises
+    ------
+    ConfigError
+        For an entry that cannot be built: no ``_target_``, no such class, a parameter it does not take.
+    """
+    given = {"out_dir": Path(out_dir), "keys": keys, "empty": empty, "planned": planned, "output": output}
+    sinks: list[Sink] = []
+    try:
+        for partial, standard in _entries(output).values():
+            sinks.append(partial(**{k: given[k] for k in standard}))
+    except BaseException:
+        for sink in sinks:
+            sink.abort()
+        raise
+    return sinks

@@ -1,0 +1,106 @@
+"""Output sinks are peers built from `output.sinks`: a format written outside flexilc (the classes
+below) is added by one config entry, with no edit to flexilc, and fails or aborts like the shipped ones."""
+
+import errno
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from flexilc.errors import OutputError
+from tests.helpers.cli import cli
+from tests.helpers.records import run_json_writes
+
+QUIET = ("output.rerun=false", "output.progress=never")
+HERE = "tests.experiment.test_sinks"
+
+
+class CsvSummary:
+    """An output sink from outside flexilc: summary.csv, one row per trial and joint with max|e_q| (rad)."""
+
+    def __init__(self, out_dir, keys):
+        self.path = Path(out_dir) / "summary.csv"
+        self.rows = [f"# {keys['learner']}/{keys['scenario']}", "trial,joint,max_abs_e_q"]
+
+    def add(self, trial):
+        self.rows += [f"{trial.first_trial},{j},{float(m)!r}" for j, m in enumerate(trial.max_abs("e_q")[0], 1)]
+
+    def close(self):
+        self.path.write_text("\n".join(self.rows) + "\n")
+        return [self.path.name], {"csv_rows": len(self.rows) - 2}
+
+    def abort(self):
+        self.path.unlink(missing_ok=True)
+
+
+class FullDisk:
+    """A sink whose second trial meets a full disk."""
+
+    def __init__(self, out_dir):
+        self.path = Path(out_dir) / "full.bin"
+
+    def add(self, trial):
+        if trial.first_trial == 2:
+            raise OutputError(self.path, os.strerror(errno.ENOSPC))
+
+    def close(self):
+        return [self.path.name], {}
+
+    def abort(self):
+        pass
+
+
+def test_a_sink_from_outside_writes_its_csv_beside_the_parquet_files(tmp_path, capsys):
+    code, err = cli(capsys, "run", "trials=3", *QUIET, f"+output.sinks.csv._target_={HERE}.CsvSummary",
+                    f"hydra.run.dir={tmp_path}")
+    assert code == 0, err
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["files"] == ["errors.parquet", "summary.parquet", "summary.csv"] and info["csv_rows"] == 6
+    csv = pd.read_csv(tmp_path / "summary.csv", comment="#")
+    summary = pd.read_parquet(tmp_path / "summary.parquet")[["trial", "joint", "max_abs_e_q"]]
+    pd.testing.assert_frame_equal(csv, summary, check_dtype=False, check_exact=True)
+    assert (tmp_path / "summary.csv").read_text().startswith("# third_order/nominal\n")
+
+
+def test_a_sink_that_fails_mid_run_drops_every_partial_file_and_run_json_says_failed(tmp_path, capsys, monkeypatch):
+    writes = run_json_writes(monkeypatch)
+    code, err = cli(capsys, "run", "trials=3", *QUIET, f"+output.sinks.full._target_={HERE}.FullDisk",
+                    f"+output.sinks.csv._target_={HERE}.CsvSummary", f"hydra.run.dir={tmp_path}")
+    line = f"cannot write {tmp_path / 'full.bin'}: No space left on device"
+    assert code == 2 and err.strip().splitlines() == [f"flexilc: error: {line}"]
+    assert [w["status"] for w in writes] == ["running", "failed"] and writes[-1]["error"] == f"OutputError: {line}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hydra", "run.json"]  # no Parquet file, no partial one
+
+
+@pytest.mark.parametrize("override,named", [
+    (f"+output.sinks.csv._target_={HERE}.Nowhere", f"output.sinks.csv._target_: cannot import '{HERE}.Nowhere'"),
+    ("+output.sinks.csv._target_=pathlib.Path", "output.sinks.csv._target_ pathlib.Path has no add, close, abort "
+                                                "(flexilc.experiment.sinks.Sink)"),
+    ("+output.sinks.parquet.gzip=9", "output.sinks.parquet (flexilc.io.parquet.ParquetWriter): got an unexpected keyword "
+                                     "argument 'gzip'"),
+    ("output.sinks.parquet=3", "output.sinks.parquet must name a class with _target_, got 3"),
+])
+def test_a_sink_that_cannot_be_built_is_one_line_naming_it(tmp_path, capsys, override, named):
+    code, err = cli(capsys, "run", "trials=2", *QUIET, override, f"hydra.run.dir={tmp_path}")
+    assert code == 2 and err.strip().splitlines() == [f"flexilc: error: {named}"]
+    info = json.loads((tmp_path / "run.json").read_text())
+    assert info["status"] == "failed" and info["error"] == named and not (tmp_path / "summary.parquet").exists()
+
+
+def test_the_python_api_keeps_the_default_sinks(tmp_path, default_setup):
+    """An Experiment built from Python objects has no config: save() uses conf/config.yaml's sinks,
+    with its own ``rerun`` and ``histories``."""
+    from flexilc import Experiment
+    exp = Experiment(nominal=default_setup.nominal, loop=default_setup.loop, learner=default_setup.learner, trials=2,
+                     keys=dict(default_setup.keys))
+    history = exp.run()
+    assert exp.save(history, tmp_path / "a", rerun=False, histories="last") == ["errors.parquet", "summary.parquet",
+                                                                               "run.json"]
+    assert set(pd.read_parquet(tmp_path / "a" / "errors.parquet").trial) == {2}
+    assert exp.save(history, tmp_path / "b") == ["errors.parquet", "summary.parquet", "run.rrd", "run.json"]
+    info = json.loads((tmp_path / "b" / "run.json").read_text())
+    assert info["rrd_footer"] is True and info["trials_completed"] == 2 and info["status"] == "complete"
+    np.testing.assert_array_equal(info["max_abs_e_q_last"], history.max_abs("e_q")[-1])
