@@ -7,16 +7,26 @@ truncated by a crash or a full disk, or a file that is not numba's, makes every 
 (``UnpicklingError: pickle data was truncated``) until someone deletes the folder.
 :class:`HealingCache` takes an entry it cannot load for a miss: it prints one warning line, writes
 an empty index in its place, and numba compiles the function again and saves it there as usual,
-so the next process loads it. Every compiled function of flexilc is cached this way
-(:func:`njit_cached`, and :mod:`flexilc.sim.kernel_cache` for the kernels made per plant).
+so the next process loads it. Every compiled function of flexilc is cached this way:
+:func:`njit_cached` for a function of a module, :func:`cached_njit` for one a factory makes.
+
+numba's own ``cache=True`` cannot serve a function made by a factory (the RK4 kernels built around a
+plant's ``accel`` and a reference's ``evaluate``, a reference's sampler): it keys a closure by a pickle
+of its closed-over values, which differs in every process, so each start recompiles (about 2 s) and
+adds files. :func:`cached_njit` keys the cache by the functions it is built around instead: one index
+file per set of them (``<function>-<their names>.nbi`` beside numba's usual files) and, in the key, the
+stamps of their source files (:func:`source_stamp`), so editing a plant or a reference recompiles.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+import os
 import sys
 
 from numba import njit
-from numba.core.caching import FunctionCache
+from numba.core.caching import FunctionCache, IndexDataCacheFile
 
 
 class HealingCache(FunctionCache):
@@ -44,3 +54,37 @@ def njit_cached(**options):
         dispatcher._cache = HealingCache(py_func)
         return dispatcher
     return decorate
+
+
+
+def source_stamp(func) -> str:
+    """Modification time and size of the file that defines ``func`` (a Python or numba function)."""
+    path = inspect.getsourcefile(getattr(func, "py_func", func))
+    st = os.stat(path)
+    return f"{path}:{st.st_mtime_ns}:{st.st_size}"
+
+
+class _BuiltAroundCache(HealingCache):
+    """A :class:`HealingCache` whose index file is named after ``name`` and whose key holds ``stamp``."""
+
+    def __init__(self, py_func, name: str, stamp: str):
+        self._around = f"{name}|{stamp}".encode()
+        super().__init__(py_func)
+        self._cache_file = IndexDataCacheFile(cache_path=self._cache_path,
+                                              filename_base=f"{self._impl.filename_base}-{name}",
+                                              source_stamp=self._impl.locator.get_source_stamp())
+
+    def _index_key(self, sig, codegen):
+        digest = hashlib.sha256
+        return (sig, codegen.magic_tuple(),
+                (digest(self._py_func.__code__.co_code).hexdigest(), digest(self._around).hexdigest()))
+
+
+def cached_njit(py_func, around, **options):
+    """``njit(py_func, **options)`` for a function a factory made around the numba functions ``around``
+    (a plant's ``accel``, a reference's ``evaluate``, each defined in a module), cached on disk per
+    ``around``: their module and name name the index file, the stamps of their source files are in its key."""
+    name = "-".join(f"{f.py_func.__module__}.{f.py_func.__qualname__}".replace(".", "_") for f in around)
+    dispatcher = njit(**options)(py_func)
+    dispatcher._cache = _BuiltAroundCache(py_func, name, "|".join(source_stamp(f) for f in around))
+    return dispatcher

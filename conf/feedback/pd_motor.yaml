@@ -2,6 +2,9 @@
 # The paper gives no gains. flexilc's choice: the motor loop J s^2 + Kd s + (Kp + K) has
 # natural frequency sqrt((500 + 1000) / 5) = 17.3 rad/s and damping ratio 0.58; no gravity
 # compensation, so the learner has to supply the gravity torque (see README).
+defaults:
+  - /schema/feedback@_here_   # the feedback group's keys and types (flexilc/config/options.py)
+  - _self_
 law: motor_pd
 kp: [500.0]   # per joint (one number for all); N·m/rad
 kd: [100.0]   # per joint (one number for all); N·m·s/rad

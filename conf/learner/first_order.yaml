@@ -1,5 +1,8 @@
 # First-order comparator (the paper's ref. [9]); MODEL.md's fair reading: the same total
 # learning gain sum(B) as the third-order law. Acceleration error, no filter, no lead.
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: first_order
 order: 1
 A: [1.0]

@@ -1,5 +1,8 @@
 # Steepest-descent ILC (Owens 2016): Δv = β·Gᵀ W_e e_q, Gᵀ by the adjoint (backward) pass of the
 # nominal model linearised along its own run of the last input.
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: gradient
 kind: gradient
 w_e: [1.0]             # 1/rad², one for every joint or one per joint

@@ -1,6 +1,9 @@
 # Norm-optimal ILC (Amann, Owens and Rogers 1996) on the nominal model, linearised along the
 # model's own run of the last input: each trial's change minimises
 #   sum_t w_e·e_q(t)² + w_dv·Δv(t)²   (the predicted next error and the input change).
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: norm_optimal
 kind: norm_optimal
 w_e: [1.0]             # 1/rad², one for every joint or one per joint

@@ -4,6 +4,9 @@
 # calls convergent (grid: Q 1-8 Hz, lead 0-400 samples, B 20-250, dq weight 0.05-1; README).
 # The lead (0.15 s) compensates the phase lag of the elastic closed loop, so a 4 Hz Q band
 # (was 0.4 Hz) still converges.
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: pd_q_first
 order: 1
 A: [1.0]

@@ -5,6 +5,9 @@
 # constraint. The lead was re-tuned (150 -> 155 samples) for the second-order-sections Q-filter,
 # whose edges left scenario=disturbance at 0.00529 rad with lead 150 (README). The paper's own B
 # shape (1.065, -0.1, 0.035) scaled to sum 20-50 reached only 0.013-0.05 rad by trial 10 (README).
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: pd_q_third
 order: 3
 A: [1.2, -0.15, -0.05]

@@ -1,4 +1,7 @@
 # The paper's third-order law (eq. 7 with p = 3), gains of section 5; acceleration error.
+defaults:
+  - /schema/learner@_here_   # the learner group's keys and types (flexilc/config/options.py)
+  - _self_
 name: third_order
 order: 3
 A: [1.2, -0.15, -0.05]       # sum = 1 (eq. 9)

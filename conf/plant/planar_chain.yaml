@@ -1,6 +1,9 @@
 # n-link planar arm with elastic joints (flexilc/plant/planar.py). With these values (the paper's,
 # point masses at the link tips, n = 2) it is the model of two_link_paper; set n and per-link lists
 # for a longer arm, e.g. plant.n=3 'plant.m=[0.5,0.5,0.3]' 'plant.L=[1.0,0.8,0.5]'.
+defaults:
+  - /schema/plant@_here_   # the plant group's keys and types (flexilc/config/options.py)
+  - _self_
 model: planar_chain
 n: 2
 m: [0.5, 0.5]      # kg, link masses (one number for all links, or one per link)

@@ -1,4 +1,7 @@
 # Two-link elastic-joint arm of the paper's example (eq. 25, MODEL.md).
+defaults:
+  - /schema/plant@_here_   # the plant group's keys and types (flexilc/config/options.py)
+  - _self_
 model: two_link
 m1: 0.5            # kg, point mass at the tip of link 1
 m2: 0.5            # kg, point mass at the tip of link 2

@@ -1,6 +1,9 @@
 # The UR5 of example-robot-data (pip install -e ".[urdf]"), read with Pinocchio, with every joint made
 # elastic. Kinematics, masses, inertias and gravity (-z, 9.81 m/s²) come from the URDF; the stiffness
 # and rotor inertia below are assumed values of harmonic-drive size, not the real UR5's.
+defaults:
+  - /schema/plant@_here_   # the plant group's keys and types (flexilc/config/options.py)
+  - _self_
 model: urdf
 robot: ur5          # an example-robot-data name; or path: my_arm.urdf
 joints: null        # joint names to keep, null = all six; others are locked at q_locked

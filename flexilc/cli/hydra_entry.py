@@ -8,7 +8,6 @@ User mistakes become one line on stderr and exit status 2; a diverged trial, exi
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import difflib
 import io
 import os
@@ -16,7 +15,6 @@ import re
 import shutil
 import sys
 import textwrap
-import typing
 from collections.abc import Callable
 
 import hydra
@@ -26,7 +24,7 @@ from omegaconf import DictConfig
 from omegaconf.errors import OmegaConfBaseException
 
 from flexilc.config.compose import CONFIG_DIR, CONFIG_NAME
-from flexilc.config.schema import register
+from flexilc.config.schema import known_keys, register
 from flexilc.errors import ConfigError, DivergenceError, Interrupted
 
 EXIT_USAGE = 2
@@ -70,19 +68,6 @@ def one_line(exc: BaseException) -> str:
         if close and close[0] != key:
             text += f" (did you mean `{close[0]}`?)"
     return text
-
-
-def known_keys() -> list[str]:
-    """Every config key of the run schema, dotted (``learner``, ``learner.order``, …)."""
-    from flexilc.config.schema import Config
-
-    def walk(schema, prefix):
-        hints = typing.get_type_hints(schema)
-        for f in dataclasses.fields(schema):
-            yield prefix + f.name
-            if dataclasses.is_dataclass(hints[f.name]):
-                yield from walk(hints[f.name], f"{prefix}{f.name}.")
-    return [*walk(Config, ""), "experiment"]
 
 
 class _DropLine:

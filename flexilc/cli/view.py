@@ -22,8 +22,9 @@ from flexilc.errors import ConfigError
 from flexilc.experiment.record import RUN_FILE
 from flexilc.experiment.saved import check_run
 from flexilc.io import sweep_recording, webview
-from flexilc.io.parquet import JOBS_FILE, SUMMARY_FILE
+from flexilc.io.parquet import SUMMARY_FILE
 from flexilc.io.rerun_log import APPLICATION_ID, RRD_FILE, TABS, blueprint, check_tab
+from flexilc.io.schema import JOBS_FILE
 from flexilc.io.sweep_recording import SWEEP_RRD
 
 WEB_PORT, GRPC_PORT = 9090, 9876

@@ -2,6 +2,9 @@
 
 Each builder raises :class:`flexilc.errors.ConfigError` with a message that names the
 bad key and value; the command line prints it as one line and exits with status 2.
+The plug-in groups' objects (plant, feedback law, learner, reference) are made by one factory,
+:func:`instantiate`: a shipped option's ``target`` (:mod:`flexilc.config.options`) or a node's own
+``_target_``, called with the option's keys and what flexilc passes (``model``, ``n``) that it takes.
 """
 
 from __future__ import annotations
@@ -18,52 +21,149 @@ from omegaconf import DictConfig, OmegaConf
 
 from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
-from flexilc.config.schema import Config, LearnerConfig
+from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANTS, REFERENCE
+from flexilc.config.schema import Config
 from flexilc.errors import ConfigError
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
-from flexilc.plant import PLANTS
-from flexilc.reference.cosine import CosineReference
 from flexilc.run.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
 from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop, TimeGrid
-from flexilc.sim.feedback import LinearFeedback, link_pd, motor_pd
+from flexilc.sim.feedback import LinearFeedback
 
 
 def _plain(node):
     return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
 
 
+def _group_node(cfg, group: str) -> dict:
+    """The node of a plug-in group as a plain dict. A shipped option's node that came without the group's
+    schema (a YAML without the schema line of conf/<group>/*.yaml, a saved run's ``.hydra/config.yaml``)
+    is put on the schema first, for its defaults and types; a ``_target_`` node is taken as it is."""
+    if isinstance(cfg, DictConfig) and not cfg.get("_target_") and not dataclasses.is_dataclass(OmegaConf.get_type(cfg)):
+        cfg = OmegaConf.merge(OmegaConf.structured(GROUP_SCHEMAS[group]), cfg)
+    return dict(_plain(cfg))
+
+
+def resolve(target: str, where: str):
+    """The class or function at the dotted path ``target``; ``where`` names it in the error."""
+    module, _, name = target.rpartition(".")
+    try:
+        return getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError, ValueError) as exc:  # hydra.utils.get_class would also log to stdout
+        raise ConfigError(f"{where}: cannot import {target!r}") from exc
+
+
+def instantiate(target: str, kwargs: dict, group: str, where: str, plugin: bool = False, **context):
+    """``target`` (a dotted path, as a ``_target_``) called with the config keys ``kwargs`` and those of
+    ``context`` (``model``, ``n``: what flexilc passes) that it takes as parameters.
+
+    Parameters
+    ----------
+    target : str
+        A class or function, ``module.name``.
+    kwargs : dict
+        Its arguments from the config node of ``group`` (``plant``, ``learner``, …).
+    where : str
+        How the config named it, for the errors: ``plant.model=urdf``, ``learner._target_=my_pkg.MyLaw``.
+    plugin : bool
+        A class of the user's: a TypeError it raises is a ConfigError too, as a wrong argument would be.
+
+    Raises
+    ------
+    ConfigError
+        ``<group>.<key> is not a parameter of <where> (its parameters: …)`` for a key it has no
+        parameter for, ``<group>.<key> is required by <where>`` for a parameter without a default that
+        is missing, or ``<where>: cannot import …``.
+    """
+    make = resolve(target, f"{group}._target_" if plugin else where)
+    try:
+        params = inspect.signature(make).parameters
+    except (TypeError, ValueError):  # no signature to check: the call says what is wrong
+        params = None
+    if params is not None and not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+        own = [k for k in params if not k.startswith("_") and k not in context]
+        for key in kwargs:
+            if key not in own:
+                raise ConfigError(f"{group}.{key} is not a parameter of {where} (its parameters: {', '.join(own)})")
+    args = {**kwargs, **{k: v for k, v in context.items() if params is None or k in params}}
+    if params is not None:
+        required = [k for k, p in params.items() if p.default is p.empty and k not in args
+                    and p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+        if required:
+            raise ConfigError(f"{group}.{required[0]} is required by {where}")
+    if not plugin:
+        return make(**args)
+    try:
+        return make(**args)
+    except TypeError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _plugin(c: dict, group: str, **context):
+    """The object of a plug-in node (``_target_`` and its arguments, in ``c``) of ``group``."""
+    target = c.pop("_target_")
+    return instantiate(target, c, group, f"{group}._target_={target}", plugin=True, **context)
+
+
 def build_plant(cfg):
-    """The plant of the plant group: ``PLANTS[plant.model]`` called with the keys that are set."""
-    params = {k: v for k, v in dict(_plain(cfg)).items() if v is not None}
-    model = params.pop("model", "two_link")
+    """The plant of the plant group: a shipped ``plant.model`` (:data:`flexilc.config.options.PLANTS`)
+    called with the keys that are set (a key left null takes the plant's default), or the node's ``_target_``."""
+    c = _group_node(cfg, "plant")
+    if c.get("_target_"):
+        return _plugin(c, "plant")
+    params = {k: v for k, v in c.items() if v is not None}
+    model = params.pop("model")
     if model not in PLANTS:
         raise ConfigError(f"plant.model: unknown model {model!r} (known: {', '.join(PLANTS)})")
-    make = PLANTS[model]
-    accepted = inspect.signature(make).parameters
-    for key in params:
-        if key not in accepted:
-            raise ConfigError(f"plant.{key} is not a parameter of plant.model={model} "
-                              f"(its parameters: {', '.join(k for k in accepted if not k.startswith('_'))})")
-    missing = [k for k, par in accepted.items() if par.default is inspect.Parameter.empty and k not in params]
-    if missing:
-        raise ConfigError(f"plant.{missing[0]} is required by plant.model={model}")
-    return make(**params)
-
-
-FEEDBACK_LAWS = {"link_pd": (link_pd, ("k1", "k2", "k3", "signs")), "motor_pd": (motor_pd, ("kp", "kd"))}
+    return instantiate(PLANTS[model].target, params, "plant", f"plant.model={model}")
 
 
 def build_feedback(cfg, n: int) -> LinearFeedback:
-    params = dict(_plain(cfg))
-    params.pop("gravity_compensation", None)
-    if params["law"] not in FEEDBACK_LAWS:
-        raise ConfigError(f"feedback.law: unknown law {params['law']!r} (known: {', '.join(FEEDBACK_LAWS)})")
-    make, keys = FEEDBACK_LAWS[params["law"]]
-    missing = [k for k in keys if params[k] is None]
+    """The feedback law of the feedback group for ``n`` joints: a shipped ``feedback.law``
+    (:data:`flexilc.config.options.FEEDBACK_LAWS`), or the node's ``_target_``, a function taking the
+    law's keys and ``n`` that returns a :class:`~flexilc.sim.feedback.LinearFeedback`."""
+    c = _group_node(cfg, "feedback")
+    c.pop("gravity_compensation", None)  # the build's (see _parts), not the law's
+    if c.get("_target_"):
+        law = _plugin(c, "feedback", n=n)
+        if not isinstance(law, LinearFeedback):
+            raise ConfigError(f"feedback._target_ must return a flexilc.sim.feedback.LinearFeedback, got {type(law).__name__}")
+        return law
+    if c["law"] not in FEEDBACK_LAWS:
+        raise ConfigError(f"feedback.law: unknown law {c['law']!r} (known: {', '.join(FEEDBACK_LAWS)})")
+    option = FEEDBACK_LAWS[c["law"]]
+    missing = [k for k in option.keys() if c[k] is None]
     if missing:
-        raise ConfigError(f"feedback.{missing[0]} is required by feedback.law={params['law']}")
-    return make(*(params[k] for k in keys), n=n)
+        raise ConfigError(f"feedback.{missing[0]} is required by feedback.law={c['law']}")
+    return instantiate(option.target, {k: c[k] for k in option.keys()}, "feedback", f"feedback.law={c['law']}", n=n)
+
+
+def build_reference(cfg, n: int):
+    """The reference of the reference group for an arm of ``n`` joints: the paper's
+    (:data:`flexilc.config.options.REFERENCE`) or the node's ``_target_``, a
+    :class:`flexilc.reference.Reference` built from its keys."""
+    c = _group_node(cfg, "reference")
+    if c.get("_target_"):
+        reference = _plugin(c, "reference")
+        if getattr(reference, "n_joints", None) != n:
+            raise ConfigError(f"the plant has {n} joints but the reference {type(reference).__name__} has "
+                              f"{getattr(reference, 'n_joints', None)}")
+        return reference
+    reference = instantiate(REFERENCE.target, c, "reference", "reference")
+    if reference.n_joints != n:
+        raise ConfigError(f"the plant has {n} joints but reference.q0 has {reference.n_joints} entries "
+                          "(set reference.q0 and reference.q_final, or use an experiment preset for this arm)")
+    return reference
+
+
+def check_reference_angles(cfg, reference, grid: TimeGrid, q_bound: float) -> None:
+    """Refuse a reference beyond ``sim.q_bound`` (degrees instead of rad?): the shipped option's angle keys
+    one by one (``reference.q0``, ``reference.q_final``), then q_d(t) over the grid."""
+    option = None if cfg.get("_target_") else REFERENCE
+    for key in option.angle_keys if option else ():
+        check_radians(getattr(reference, key), q_bound, f"reference.{key}")
+    where = f"reference.{option.motion_key}: q_d(t)" if option else "reference: q_d(t)"
+    check_radians(reference.sample(grid.t)[0], q_bound, where)
 
 
 def _gain_rows(name: str, entries, order: int, n: int) -> np.ndarray:
@@ -80,96 +180,73 @@ def _gain_rows(name: str, entries, order: int, n: int) -> np.ndarray:
     return np.stack(rows)
 
 
-def _q_filter(c, grid: TimeGrid) -> ZeroPhaseLowPass | None:
-    qf = c["q_filter"]
+def _q_filter(qf: dict, grid: TimeGrid) -> ZeroPhaseLowPass | None:
     return None if qf["cutoff_hz"] is None else ZeroPhaseLowPass(qf["cutoff_hz"], qf["order"], grid.dt)
 
 
-def _higher_order(c, model: ClosedLoop) -> HigherOrderILC:
+def higher_order(model: ClosedLoop, order: int, A: list, B: list, error: dict, q_filter: dict, lead: int) -> HigherOrderILC:
+    """The eq. 7 law of ``learner.kind=higher_order`` (:class:`flexilc.config.options.HigherOrderLearner`)
+    on the nominal closed loop ``model``: ``A`` and ``B`` as (order, n) gains, ``error`` {q, dq, ddq}
+    weights, ``q_filter`` {cutoff_hz (Hz or None), order}, ``lead`` (samples)."""
     n, grid = model.n_joints, model.grid
-    if c["order"] < 1:
-        raise ConfigError(f"learner.order must be ≥ 1, got {c['order']}")
+    if order < 1:
+        raise ConfigError(f"learner.order must be ≥ 1, got {order}")
     try:
-        A = _gain_rows("A", c["A"], c["order"], n)
-        B = _gain_rows("B", c["B"], c["order"], n)
+        A_rows = _gain_rows("A", A, order, n)
+        B_rows = _gain_rows("B", B, order, n)
     except (TypeError, ValueError) as exc:
         if isinstance(exc, ConfigError):
             raise
-        raise ConfigError(f"learner.A and learner.B must hold numbers, got A = {c['A']}, B = {c['B']}") from exc
-    if not 0 <= c["lead"] < grid.n_samples:
-        raise ConfigError(f"learner.lead must be in [0, {grid.n_samples}) samples, got {c['lead']}")
-    err = c["error"]
-    return HigherOrderILC(A=A, B=B, error=ErrorSignal(err["q"], err["dq"], err["ddq"]),
-                          q_filter=_q_filter(c, grid), lead=c["lead"])
+        raise ConfigError(f"learner.A and learner.B must hold numbers, got A = {A}, B = {B}") from exc
+    if not 0 <= lead < grid.n_samples:
+        raise ConfigError(f"learner.lead must be in [0, {grid.n_samples}) samples, got {lead}")
+    return HigherOrderILC(A=A_rows, B=B_rows, error=ErrorSignal(error["q"], error["dq"], error["ddq"]),
+                          q_filter=_q_filter(q_filter, grid), lead=lead)
 
 
-def _model_based(cls, c, model: ClosedLoop, **extra):
-    return cls(model=model, w_e=c["w_e"], linearize=c["linearize"], gain=c["gain"],
-               q_filter=_q_filter(c, model.grid), **extra)
+def norm_optimal(model: ClosedLoop, q_filter: dict, w_e: list, w_dv: list, linearize: str, gain: float) -> NormOptimalILC:
+    """The law of ``learner.kind=norm_optimal`` (:class:`flexilc.config.options.NormOptimalLearner`):
+    :class:`~flexilc.learners.NormOptimalILC` on ``model``, ``q_filter`` as for :func:`higher_order`."""
+    return NormOptimalILC(model=model, w_e=w_e, linearize=linearize, gain=gain, q_filter=_q_filter(q_filter, model.grid),
+                          w_dv=w_dv)
 
 
-#: learner.kind -> builder(config dict, nominal closed loop). Add a law here, or name your own
-#: class with ``_target_`` and leave this table alone.
-LEARNERS = {
-    "higher_order": _higher_order,
-    "norm_optimal": lambda c, model: _model_based(NormOptimalILC, c, model, w_dv=c["w_dv"]),
-    "gradient": lambda c, model: _model_based(GradientILC, c, model, beta=c["beta"]),
-}
-
-
-def _from_target(c, model: ClosedLoop) -> Learner:
-    module, _, name = c["_target_"].rpartition(".")
-    try:
-        cls = getattr(importlib.import_module(module), name)
-    except (ImportError, AttributeError, ValueError) as exc:  # hydra.utils.get_class would also log to stdout
-        raise ConfigError(f"learner._target_: cannot import {c['_target_']!r}") from exc
-    params = dict(c["params"])
-    if "model" in inspect.signature(cls).parameters:
-        params["model"] = model
-    try:
-        learner = cls(**params)
-    except TypeError as exc:
-        raise ConfigError(f"learner._target_ {c['_target_']}: {exc}") from None
-    if not isinstance(learner, Learner):
-        raise ConfigError(f"learner._target_ {c['_target_']} has no `order` and `next_input` (flexilc.learners.Learner)")
-    return learner
-
-
-class _ReadKeys(dict):
-    """A learner config that records the keys its builder reads."""
-
-    def __init__(self, values: dict):
-        super().__init__(values)
-        self.read: set[str] = set()
-
-    def __getitem__(self, key):
-        self.read.add(key)
-        return super().__getitem__(key)
-
-    def get(self, key, default=None):
-        self.read.add(key)
-        return super().get(key, default)
+def gradient(model: ClosedLoop, q_filter: dict, w_e: list, beta: float | None, linearize: str, gain: float) -> GradientILC:
+    """The law of ``learner.kind=gradient`` (:class:`flexilc.config.options.GradientLearner`):
+    :class:`~flexilc.learners.GradientILC` on ``model``, ``q_filter`` as for :func:`higher_order`."""
+    return GradientILC(model=model, w_e=w_e, linearize=linearize, gain=gain, q_filter=_q_filter(q_filter, model.grid),
+                       beta=beta)
 
 
 def build_learner(cfg, model: ClosedLoop) -> tuple[Learner, str | None]:
     """The learner of ``cfg`` (the learner group), with ``model`` its nominal closed loop, and a warning
-    naming the keys a built-in ``kind`` ignores (set away from the schema's defaults, never read by its
-    builder, e.g. ``learner.B`` for ``kind: norm_optimal``), or None. A ``_target_`` class reads
-    ``params`` only, as documented, whatever learner group it is named on top of: no warning."""
-    c = _plain(cfg)
+    naming the keys a shipped ``kind`` ignores (set away from the group schema's defaults and not keys of
+    that kind, e.g. ``learner.B`` for ``kind: norm_optimal``), or None.
+
+    A ``_target_`` class (:class:`~flexilc.learners.Learner`) gets ``params`` where the node has them (a
+    shipped option's node, ``learner._target_=my_pkg.MyLaw +learner.params.gain=3``), else every key of
+    its own option but ``_target_`` and ``name``; and ``model`` when it takes one. No warning."""
+    c = _group_node(cfg, "learner")
     if c.get("_target_"):
-        return _from_target(c, model), None
+        c = {"_target_": c["_target_"], **(c["params"] if "params" in c else
+                                           {k: v for k, v in c.items() if k not in ("_target_", "name")})}
+        target = c["_target_"]
+        learner = _plugin(c, "learner", model=model)
+        if not isinstance(learner, Learner):
+            raise ConfigError(f"learner._target_ {target} has no `order` and `next_input` (flexilc.learners.Learner)")
+        return learner, None
     if c["kind"] not in LEARNERS:
         raise ConfigError(f"learner.kind: unknown kind {c['kind']!r} (known: {', '.join(LEARNERS)})")
-    reads = _ReadKeys(c)
-    learner = LEARNERS[c["kind"]](reads, model)
-    defaults = dataclasses.asdict(LearnerConfig())
-    ignored = [k for k, v in c.items() if k not in reads.read and k not in ("name", "kind") and v != defaults[k]]
+    option = LEARNERS[c["kind"]]
+    reads = option.keys()
+    learner = instantiate(option.target, {k: c[k] for k in reads}, "learner", f"learner.kind={c['kind']}", model=model)
+    defaults = dataclasses.asdict(GROUP_SCHEMAS["learner"]())
+    ignored = [k for k, v in c.items() if k not in reads and k not in (option.select, *option.group_keys)
+               and v != defaults[k]]
     if not ignored:
         return learner, None
-    read = ", ".join(k for k in c if k in reads.read)
     return learner, (f"learner.kind={c['kind']} ignores {', '.join(f'learner.{k}' for k in ignored)} "
-                     f"(it reads {read})")
+                     f"(it reads {', '.join(reads)})")
 
 
 def build_scenario(cfg, n: int) -> Scenario:
@@ -194,14 +271,17 @@ def _fields(schema) -> tuple[dict, frozenset]:
 
 def check_keys(cfg, schema=Config, prefix: str = "") -> None:
     """Reject keys that the schema does not know (Hydra lets ``+key=value`` add any key), and nested
-    lists where the schema wants a flat list of numbers (OmegaConf lets ``key=[[1,2]]`` through)."""
+    lists where the schema wants a flat list of numbers (OmegaConf lets ``key=[[1,2]]`` through). A
+    plug-in group's node is checked against the schema it carries (a shipped option's group schema); a
+    ``_target_`` node's keys are its class's to judge (:func:`instantiate`)."""
     hints, known = _fields(schema)
     for key in cfg.keys():
         if key not in known:
             raise ConfigError(f"unknown config key {prefix}{key} (known in {prefix.rstrip('.') or 'the run config'}: "
                               f"{', '.join(sorted(known))})")
-        if dataclasses.is_dataclass(hints[key]):
-            check_keys(cfg[key], hints[key], f"{prefix}{key}.")
+        sub = OmegaConf.get_type(cfg[key]) if hints[key] is typing.Any and isinstance(cfg[key], DictConfig) else hints[key]
+        if dataclasses.is_dataclass(sub):
+            check_keys(cfg[key], sub, f"{prefix}{key}.")
         elif _is_number_list(hints[key]) and cfg[key] is not None:
             values = list(cfg[key])
             if any(not isinstance(v, (int, float)) or isinstance(v, bool) for v in values):
@@ -248,20 +328,15 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
     if len(cfg.scenario.delta) not in (1, n):
         raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
     feedback = build_feedback(cfg.feedback, n)
-    reference = CosineReference(**_plain(cfg.reference))
-    if reference.n_joints != n:
-        raise ConfigError(f"the plant has {n} joints but reference.q0 has {reference.n_joints} entries "
-                          "(set reference.q0 and reference.q_final, or use an experiment preset for this arm)")
+    reference = build_reference(cfg.reference, n)
     scenario = build_scenario(cfg.scenario, n)
     gravity = None
-    if feedforward and cfg.feedback.gravity_compensation:  # the controller's model of gravity: the nominal plant's
+    if feedforward and cfg.feedback.get("gravity_compensation", False):  # the controller's model of gravity: the nominal plant's
         gravity = np.stack([plant.gravity(q) for q in reference.sample(grid.t)[0]])
     nominal = ClosedLoop(plant, feedback, reference, grid, q_bound=cfg.sim.q_bound, feedforward=gravity)
     loop = ClosedLoop(plant.scaled(scenario.plant_factors), feedback, reference, grid, q_bound=cfg.sim.q_bound,
                       feedforward=gravity)
-    for key in ("q0", "q_final"):  # after ClosedLoop has checked sim.q_bound itself
-        check_radians(getattr(reference, key), cfg.sim.q_bound, f"reference.{key}")
-    check_radians(reference.sample(grid.t)[0], cfg.sim.q_bound, "reference.amplitude: q_d(t)")
+    check_reference_angles(cfg.reference, reference, grid, cfg.sim.q_bound)  # after ClosedLoop has checked sim.q_bound
     check_step(loop, step_limit(loop))
     learner, ignored = build_learner(cfg.learner, nominal)
     notes = [ignored] if ignored else []

@@ -97,6 +97,8 @@ SUMMARY = FileKind(
 #: The columns a collected sweep adds to each row of a job (flexilc.apps.collect), before the swept ones.
 JOB_COLUMNS = (column("job", pa.int64()), column("status", pa.string()), column("reason", pa.string()))
 
+#: The jobs table of a collected sweep (:mod:`flexilc.apps.collect`), declared by :data:`JOBS`; its folder is not a run.
+JOBS_FILE = "jobs.parquet"
 JOBS = FileKind(
     "a collected sweep's jobs table",
     pa.schema([*JOB_COLUMNS, column("dir", pa.string()), column("trials_completed", pa.int64()),

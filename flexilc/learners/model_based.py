@@ -23,6 +23,7 @@ import numpy as np
 
 from flexilc.errors import ConfigError
 from flexilc.learners.q_filter import ZeroPhaseLowPass
+from flexilc.learners.riccati import norm_optimal_step
 from flexilc.sim.ltv import TrialModel, linearize_trial
 from flexilc.sim.trial import ClosedLoop
 
@@ -108,8 +109,8 @@ class NormOptimalILC(ModelBasedILC):
             raise ConfigError(f"learner.w_dv must be > 0 per joint, got {self.w_dv.tolist()}")
 
     def step(self, model: TrialModel, e_q: np.ndarray) -> np.ndarray:
-        """(GᵀWₑG + Wᵥ)⁻¹GᵀWₑ e_q by the Riccati recursion of :class:`TrialModel`."""
-        return model.norm_optimal_step(e_q, self.w_e, self.w_dv)
+        """(GᵀWₑG + Wᵥ)⁻¹GᵀWₑ e_q by the Riccati recursion of :func:`flexilc.learners.riccati.norm_optimal_step`."""
+        return norm_optimal_step(model, e_q, self.w_e, self.w_dv)
 
 
 @dataclass

@@ -1,10 +1,10 @@
 """Plant models. A plant is a frozen dataclass of physical parameters with ``n_joints``, a packed
 ``kernel_params()`` vector, a compiled ``accel`` class attribute that the RK4 kernels are built
-around (:func:`flexilc.sim.kernel.kernels_for`), ``rest_state(q0)``, ``gravity(q)``, ``energy(x)``
+around (:func:`flexilc.sim.kernel.compiled_for`), ``rest_state(q0)``, ``gravity(q)``, ``energy(x)``
 and ``scaled(factors)`` for scenarios.
 
-``PLANTS`` maps ``plant.model`` to the function that builds the plant from the rest of the
-plant config group: add a plant by writing one module and one entry here.
+A config builds one by ``_target_`` (a class or a function returning a plant, called with the
+plant group's keys): the shipped ones are the options of :mod:`flexilc.config.options`.
 """
 
 from flexilc.plant.chain import ElasticChain
@@ -12,6 +12,4 @@ from flexilc.plant.planar import planar_chain
 from flexilc.plant.two_link import TwoLinkElastic
 from flexilc.plant.urdf import urdf_chain
 
-PLANTS = {"two_link": TwoLinkElastic, "planar_chain": planar_chain, "urdf": urdf_chain}
-
-__all__ = ["PLANTS", "ElasticChain", "TwoLinkElastic", "planar_chain", "urdf_chain"]
+__all__ = ["ElasticChain", "TwoLinkElastic", "planar_chain", "urdf_chain"]

@@ -265,7 +265,7 @@ class ElasticChain:
     name: str = "chain"
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
-    #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.kernels_for`.
+    #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.compiled_for`.
     accel = staticmethod(accel)
 
     def __post_init__(self):

@@ -98,7 +98,7 @@ class TwoLinkElastic:
     Fm: tuple = (0.0, 0.0)
 
     n_joints = 2
-    #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.kernels_for`.
+    #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.compiled_for`.
     accel = staticmethod(accel)
 
     def __post_init__(self):

@@ -18,10 +18,30 @@ import numpy as np
 
 from flexilc.errors import ConfigError
 from flexilc.jit import njit_cached
+from flexilc.reference.base import Reference
+
+
+@njit_cached(inline="always", error_model="numpy")
+def evaluate(p, t, qd, dqd, ddqd):
+    """Write q_d(t), dq_d(t), ddq_d(t) into ``qd``, ``dqd``, ``ddqd`` (each shape (n,))."""
+    n = qd.shape[0]
+    omega, t_end = p[0], p[1]
+    if t <= t_end:
+        c, s = np.cos(omega * t), np.sin(omega * t)
+        for i in range(n):
+            a = p[2 + n + i]
+            qd[i] = p[2 + i] + a * (1.0 - c)
+            dqd[i] = a * omega * s
+            ddqd[i] = a * omega * omega * c
+    else:
+        for i in range(n):
+            qd[i] = p[2 + 2 * n + i]
+            dqd[i] = 0.0
+            ddqd[i] = 0.0
 
 
 @dataclass(frozen=True)
-class CosineReference:
+class CosineReference(Reference):
     """One-minus-cosine move followed by a hold.
 
     Parameters
@@ -43,6 +63,9 @@ class CosineReference:
     omega: float = 1.26
     t_end: float = 2.5
     q_final: tuple = (0.261, 0.8726)
+
+    #: Compiled q_d(t), bound into the RK4 kernels by :func:`flexilc.sim.kernel.compiled_for`.
+    evaluate = staticmethod(evaluate)
 
     def __post_init__(self):
         if self.amplitude is None:
@@ -69,36 +92,3 @@ class CosineReference:
     def kernel_params(self) -> np.ndarray:
         """Packed for :func:`evaluate`: (omega, t_end, q0…, amplitude…, q_final…), shape (2 + 3n,)."""
         return np.array([self.omega, self.t_end, *self.q0, *self.amplitude, *self.q_final], dtype=np.float64)
-
-    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """q_d, dq_d, ddq_d at times ``t`` (s, shape (N,)); each of shape (N, n), rad, rad/s, rad/s²."""
-        t = np.ascontiguousarray(t, dtype=float)
-        out = np.empty((3, len(t), self.n_joints))
-        _sample(self.kernel_params(), t, out)
-        return out[0], out[1], out[2]
-
-
-@njit_cached()
-def _sample(p, t, out):
-    """:func:`evaluate` at every time of ``t`` (shape (N,)) into ``out`` (shape (3, N, n))."""
-    for j in range(t.shape[0]):
-        evaluate(p, t[j], out[0, j], out[1, j], out[2, j])
-
-
-@njit_cached(inline="always", error_model="numpy")
-def evaluate(p, t, qd, dqd, ddqd):
-    """Write q_d(t), dq_d(t), ddq_d(t) into ``qd``, ``dqd``, ``ddqd`` (each shape (n,))."""
-    n = qd.shape[0]
-    omega, t_end = p[0], p[1]
-    if t <= t_end:
-        c, s = np.cos(omega * t), np.sin(omega * t)
-        for i in range(n):
-            a = p[2 + n + i]
-            qd[i] = p[2 + i] + a * (1.0 - c)
-            dqd[i] = a * omega * s
-            ddqd[i] = a * omega * omega * c
-    else:
-        for i in range(n):
-            qd[i] = p[2 + 2 * n + i]
-            dqd[i] = 0.0
-            ddqd[i] = 0.0

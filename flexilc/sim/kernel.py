@@ -6,65 +6,79 @@ signals at sample j are the state x(t_j) and the link acceleration given by the 
 x(t_j) and v(t_j), which is also the first RK4 stage.
 
 Each plant class names its compiled accelerations as the class attribute ``accel``
-(``accel(p, x, u, ddq, ddth)``, see :func:`flexilc.plant.two_link.accel`); :func:`kernels_for`
-compiles the trial, step-Jacobian and acceleration-Jacobian kernels around it, once per plant
-class and process, with an on-disk cache per plant (:mod:`flexilc.sim.kernel_cache`). Binding
-the plant at compile time lets LLVM inline it: a compiled function passed as an argument is
-recompiled in every process, and a runtime branch on a plant code made a trial 2.2× slower
-than the C twin instead of about 1.1×.
+(``accel(p, x, u, ddq, ddth)``, see :func:`flexilc.plant.two_link.accel`) and each reference class
+its compiled q_d(t) as ``evaluate`` (``evaluate(p, t, qd, dqd, ddqd)``, :class:`flexilc.reference.Reference`).
+:func:`compiled_for` builds a factory's kernels around the two (the closed loop's :class:`Stages`),
+once per (plant class, reference class) and process, with an on-disk cache per pair
+(:func:`flexilc.jit.cached_njit`): :func:`trial_kernel` here, the Jacobians of the trial map in
+:mod:`flexilc.sim.ltv`. Binding the plant and the reference at compile time lets LLVM inline them: a
+compiled function passed as an argument is recompiled in every process, and a runtime branch on a
+plant code made a trial 2.2× slower than the C twin instead of about 1.1×.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from flexilc.errors import ConfigError
-from flexilc.jit import njit_cached
-from flexilc.reference.cosine import evaluate as reference_at
-from flexilc.sim.kernel_cache import cached_njit, source_stamp
+from flexilc.jit import cached_njit
+from flexilc.reference.base import compiled_evaluate
 
 
 @dataclass(frozen=True)
-class Kernels:
-    """The compiled kernels of one plant: :func:`rk4_trial`, :func:`rk4_step_jacobians`, :func:`accel_jacobians`
-    (their docstrings are on the factory's functions below)."""
+class Stages:
+    """The closed loop of one (plant, reference) pair as functions that numba inlines into each kernel
+    built on them: ``closed_loop`` (dx/dt and u at one stage) and ``rk4_stages_2_to_4`` (the rest of
+    a step); their docstrings are in :func:`make_stages`."""
 
-    rk4_trial: object
-    rk4_step_jacobians: object
-    accel_jacobians: object
-
-
-_KERNELS: dict[type, Kernels] = {}
+    closed_loop: object
+    rk4_stages_2_to_4: object
 
 
-def kernels_for(plant) -> Kernels:
-    """The compiled kernels of ``plant``'s class, compiled (or loaded from disk) on first use.
+def plant_accel(cls: type):
+    """``cls.accel``, the numba function the kernels are compiled around.
 
     Raises
     ------
     ConfigError
-        If the class has no compiled ``accel`` (a plant without a kernel is never simulated with
-        another plant's physics).
+        If the class names none (a plant without a kernel is never simulated with another plant's physics).
     """
-    cls = type(plant)
-    if cls not in _KERNELS:
-        accel = getattr(cls, "accel", None)
-        if accel is None or not hasattr(accel, "py_func"):
-            raise ConfigError(f"plant {cls.__name__} has no compiled kernel: give the class an `accel` attribute, "
-                              "a numba function accel(p, x, u, ddq, ddth) (see flexilc/plant/two_link.py)")
-        key = f"{cls.__module__}.{cls.__qualname__}".replace(".", "_")
-        _KERNELS[cls] = make_kernels(accel, key, source_stamp(accel))
-    return _KERNELS[cls]
+    accel = getattr(cls, "accel", None)
+    if not hasattr(accel, "py_func"):
+        raise ConfigError(f"plant {cls.__name__} has no compiled kernel: give the class an `accel` attribute, "
+                          "a numba function accel(p, x, u, ddq, ddth) (see flexilc/plant/two_link.py)")
+    return accel
 
 
-def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
-    """Compile the kernels around ``plant_accel``; ``plant_key`` names the on-disk cache."""
+_STAGES: dict[tuple, Stages] = {}
+_COMPILED: dict[tuple, object] = {}
 
-    def cached(func):
-        return cached_njit(func, plant_key, plant_stamp, error_model="numpy")
+
+def compiled_for(plant, reference, factory: Callable):
+    """``factory(stages, cached)`` for the classes of ``plant`` and ``reference``, made once per process:
+    ``stages`` are their :class:`Stages`, ``cached`` the decorator that compiles a kernel with the on-disk
+    cache of the pair (each kernel compiles, or loads from disk, on its first call).
+
+    Raises
+    ------
+    ConfigError
+        If the plant class has no compiled ``accel`` or the reference class no compiled ``evaluate``.
+    """
+    key = (factory, type(plant), type(reference))
+    if key not in _COMPILED:
+        around = (plant_accel(type(plant)), compiled_evaluate(type(reference)))
+        if around not in _STAGES:
+            _STAGES[around] = make_stages(*around)
+        _COMPILED[key] = factory(_STAGES[around], lambda func: cached_njit(func, around, error_model="numpy"))
+    return _COMPILED[key]
+
+
+def make_stages(plant_accel, reference_at) -> Stages:
+    """The :class:`Stages` of the closed loop around ``plant_accel`` and ``reference_at`` (a reference's ``evaluate``)."""
 
     @njit(inline="always", error_model="numpy")
     def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
@@ -80,7 +94,6 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
             dx[n + i] = ddq[i]
             dx[2 * n + i] = x[3 * n + i]
             dx[3 * n + i] = ddth[i]
-
 
     @njit(inline="always", error_model="numpy")
     def _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
@@ -100,6 +113,17 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
         for m in range(nx):
             out[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
 
+    return Stages(closed_loop=_closed_loop, rk4_stages_2_to_4=_rk4_stages_2_to_4)
+
+
+def trial_kernel(plant, reference):
+    """The compiled :func:`rk4_trial <_make_trial>` of ``plant``'s and ``reference``'s classes (see :func:`compiled_for`)."""
+    return compiled_for(plant, reference, _make_trial)
+
+
+def _make_trial(stages: Stages, cached):
+    """``rk4_trial`` on ``stages``, compiled by ``cached``."""
+    _closed_loop, _rk4_stages_2_to_4 = stages.closed_loop, stages.rk4_stages_2_to_4
 
     @cached
     def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
@@ -112,7 +136,7 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
         fb : ndarray, shape (5, n)
             Linear feedback gains (:class:`flexilc.sim.feedback.LinearFeedback`).
         ref_p : ndarray
-            Packed reference parameters (:mod:`flexilc.reference.cosine`).
+            Packed reference parameters (the reference's ``kernel_params()``).
         x0 : ndarray, shape (4n,)
             Initial state.
         v : ndarray, shape (N, n)
@@ -162,156 +186,4 @@ def make_kernels(plant_accel, plant_key: str, plant_stamp: str) -> Kernels:
             _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, x, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
         return -1
 
-
-    @njit(inline="always", error_model="numpy")
-    def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
-        """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
-        _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ddq, ddth, qd, dqd, ddqd)
-        _rk4_stages_2_to_4(p, fb, ref_p, t, x, vj, 0, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
-
-
-    @cached
-    def rk4_step_jacobians(p, fb, ref_p, X, v, dt, h, PHI, GAM):
-        """Jacobians of the RK4 step map x_{j+1} = F_j(x_j, v_j) along a simulated trial.
-
-        Central differences of :func:`_rk4_step` (the same step :func:`rk4_trial` takes), so the
-        linear time-varying model δx_{j+1} = Φ_j δx_j + Γ_j δv_j is the exact first-order model of
-        the simulated trial map, up to O(h²).
-
-        Parameters
-        ----------
-        p, fb, ref_p : ndarray
-            As in :func:`rk4_trial`.
-        X : ndarray, shape (N, 4n)
-            The trajectory to linearise along (states at the samples).
-        v : ndarray, shape (N, n)
-            The learning input of that trajectory, N·m.
-        dt, h : float
-            Step (s) and difference increment.
-        PHI : ndarray, shape (N - 1, 4n, 4n)
-            Filled with Φ_j = ∂F_j/∂x.
-        GAM : ndarray, shape (N - 1, 4n, n)
-            Filled with Γ_j = ∂F_j/∂v_j, per N·m.
-        """
-        N, n = v.shape
-        nx = X.shape[1]
-        k1, k2, k3, k4, xs = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-        u, ddq, ddth, qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-        plus, minus, xp = np.empty(nx), np.empty(nx), np.empty(nx)
-        vj = np.empty((1, n))
-        for j in range(N - 1):
-            t = j * dt
-            for i in range(n):
-                vj[0, i] = v[j, i]
-            for c in range(nx):
-                for m in range(nx):
-                    xp[m] = X[j, m]
-                xp[c] = X[j, c] + h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
-                xp[c] = X[j, c] - h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
-                for m in range(nx):
-                    PHI[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
-            for m in range(nx):
-                xp[m] = X[j, m]
-            for c in range(n):
-                vj[0, c] = v[j, c] + h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
-                vj[0, c] = v[j, c] - h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
-                vj[0, c] = v[j, c]
-                for m in range(nx):
-                    GAM[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
-
-
-    @cached
-    def accel_jacobians(p, fb, ref_p, X, v, dt, h, DDQX, DDQV):
-        """Jacobians of the measured link acceleration ddq_j = a(t_j, x_j, v_j) along a trial.
-
-        Parameters
-        ----------
-        p, fb, ref_p, X, v, dt, h
-            As in :func:`rk4_step_jacobians`.
-        DDQX : ndarray, shape (N, n, 4n)
-            Filled with ∂ddq_j/∂x_j.
-        DDQV : ndarray, shape (N, n, n)
-            Filled with ∂ddq_j/∂v_j (zero for the reduced elastic model, whose link does not feel u).
-        """
-        N, n = v.shape
-        nx = X.shape[1]
-        dx, u, ddq, ddth = np.empty(nx), np.empty(n), np.empty(n), np.empty(n)
-        qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
-        plus, xp, vj = np.empty(n), np.empty(nx), np.empty((1, n))
-        for j in range(N):
-            t = j * dt
-            for i in range(n):
-                vj[0, i] = v[j, i]
-            for m in range(nx):
-                xp[m] = X[j, m]
-            for c in range(nx + n):
-                for sign in (1.0, -1.0):
-                    if c < nx:
-                        xp[c] = X[j, c] + sign * h
-                    else:
-                        vj[0, c - nx] = v[j, c - nx] + sign * h
-                    _closed_loop(p, fb, ref_p, t, xp, vj, 0, dx, u, ddq, ddth, qd, dqd, ddqd)
-                    if sign > 0:
-                        for i in range(n):
-                            plus[i] = ddq[i]
-                    else:
-                        for i in range(n):
-                            if c < nx:
-                                DDQX[j, i, c] = (plus[i] - ddq[i]) / (2.0 * h)
-                            else:
-                                DDQV[j, i, c - nx] = (plus[i] - ddq[i]) / (2.0 * h)
-                if c < nx:
-                    xp[c] = X[j, c]
-                else:
-                    vj[0, c - nx] = v[j, c - nx]
-
-    return Kernels(rk4_trial=rk4_trial, rk4_step_jacobians=rk4_step_jacobians, accel_jacobians=accel_jacobians)
-
-
-@njit_cached()
-def ltv_forward(Phi, Gam, dv, out):
-    """δx_{j+1} = Φ_j δx_j + Γ_j dv_j from δx_0 = 0; fills ``out`` (N, nx)."""
-    N, nx = out.shape
-    for m in range(nx):
-        out[0, m] = 0.0
-    for j in range(N - 1):
-        for a in range(nx):
-            s = 0.0
-            for b in range(nx):
-                s += Phi[j, a, b] * out[j, b]
-            for c in range(dv.shape[1]):
-                s += Gam[j, a, c] * dv[j, c]
-            out[j + 1, a] = s
-
-
-@njit_cached()
-def ltv_adjoint(Phi, Gam, Cj, w, out):
-    """Adjoint of y_j = C_j δx_j (δx from :func:`ltv_forward`): out_i = Γ_iᵀ λ_{i+1},
-    λ_j = C_jᵀ w_j + Φ_jᵀ λ_{j+1}; ``Cj`` (N, m, nx), ``w`` (N, m), ``out`` (N, n)."""
-    N, m = w.shape
-    nx = Phi.shape[1]
-    lam = np.zeros(nx)
-    new = np.empty(nx)
-    n = Gam.shape[2]
-    for c in range(n):
-        out[N - 1, c] = 0.0
-    for j in range(N - 1, 0, -1):
-        for a in range(nx):
-            s = 0.0
-            for r in range(m):
-                s += Cj[j, r, a] * w[j, r]
-            if j < N - 1:
-                for b in range(nx):
-                    s += Phi[j, b, a] * lam[b]
-            new[a] = s
-        for a in range(nx):
-            lam[a] = new[a]
-        for c in range(n):
-            s = 0.0
-            for a in range(nx):
-                s += Gam[j - 1, a, c] * lam[a]
-            out[j - 1, c] = s
+    return rk4_trial

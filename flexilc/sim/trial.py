@@ -7,10 +7,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexilc.errors import ConfigError
-from flexilc.reference.cosine import CosineReference
+from flexilc.reference.base import Reference
 from flexilc.sim.feedback import LinearFeedback
 from flexilc.sim.grid import TimeGrid
-from flexilc.sim.kernel import Kernels, kernels_for
+from flexilc.sim.kernel import trial_kernel
 
 
 @dataclass(frozen=True)
@@ -50,8 +50,8 @@ class ClosedLoop:
         ``rest_state(q0)`` and a compiled ``accel``).
     feedback : LinearFeedback
         Stabilising feedback u_1 (eq. 2).
-    reference : CosineReference
-        Desired link trajectory.
+    reference : Reference
+        Desired link trajectory (a :class:`flexilc.reference.Reference` with a compiled ``evaluate``).
     grid : TimeGrid
         Sampling and integration grid.
     q_bound : float
@@ -64,7 +64,7 @@ class ClosedLoop:
 
     plant: object
     feedback: LinearFeedback
-    reference: CosineReference
+    reference: Reference
     grid: TimeGrid
     q_bound: float = 20.0
     feedforward: np.ndarray | None = field(default=None, repr=False, compare=False)
@@ -77,7 +77,7 @@ class ClosedLoop:
         if self.reference.n_joints != n or self.feedback.gains.shape != (5, n):
             raise ConfigError(f"plant has {n} joints but the reference has {self.reference.n_joints} "
                               f"and the feedback {self.feedback.gains.shape[1]}")
-        kernels_for(self.plant)  # refuses a plant without a compiled kernel
+        trial_kernel(self.plant, self.reference)  # refuses a plant or a reference without a compiled kernel
         if self.feedforward is not None and np.shape(self.feedforward) != (self.grid.n_samples, n):
             raise ConfigError(f"feedforward must have shape {(self.grid.n_samples, n)}, got {np.shape(self.feedforward)}")
         object.__setattr__(self, "_packed", (
@@ -92,11 +92,6 @@ class ClosedLoop:
     def kernel_args(self) -> tuple:
         """(plant, feedback, reference) parameters packed for the compiled kernels."""
         return self._packed
-
-    @property
-    def kernels(self) -> Kernels:
-        """The compiled kernels of the plant."""
-        return kernels_for(self.plant)
 
     def kernel_input(self, v: np.ndarray) -> np.ndarray:
         """The held input the kernels add to the feedback: v plus the feedforward, N·m, shape (N, n)."""
@@ -119,6 +114,7 @@ class ClosedLoop:
             raise ValueError(f"v must have shape {(N, n)}, got {np.shape(v)}")
         X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
         p, fb, ref_p = self._packed
-        bad = self.kernels.rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), self.kernel_input(v),
-                                     self.grid.dt, float(self.q_bound), X, DDQ, U)
+        rk4_trial = trial_kernel(self.plant, self.reference)
+        bad = rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), self.kernel_input(v), self.grid.dt,
+                        float(self.q_bound), X, DDQ, U)
         return TrialResult(x=X, ddq=DDQ, u=U, bad_sample=int(bad))

@@ -1,4 +1,6 @@
-"""A learner written outside flexilc, named by `_target_`, runs through `run` and `analyze`."""
+"""A learner written outside flexilc runs through `run` and `analyze`: a class of this module, named by
+`_target_` in a YAML of a config directory of the test's own put on Hydra's search path
+(``hydra.searchpath=[file://…]``), with no edit to any flexilc file."""
 
 import json
 import os
@@ -32,18 +34,18 @@ def flexilc(*args, cwd):
     return subprocess.run(["flexilc", *args], capture_output=True, text=True, cwd=cwd, timeout=300, env=env)
 
 
-TARGET = ["learner._target_=tests.cli.test_custom_learner.PTypeOnAngle", "+learner.params.gain=3.0",
-          "learner.name=p_type", "trials=3", "output.rerun=false", "output.progress=never"]
-
-
 def test_outside_learner_runs_through_run_and_analyze(tmp_path):
-    res = flexilc("run", *TARGET, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    (tmp_path / "conf" / "learner").mkdir(parents=True)
+    (tmp_path / "conf" / "learner" / "p_type.yaml").write_text(f"_target_: {__name__}.PTypeOnAngle\nname: p_type\ngain: 3.0\n")
+    args = [f"hydra.searchpath=[file://{tmp_path / 'conf'}]", "learner=p_type", "trials=3", "output.rerun=false",
+            "output.progress=never"]
+    res = flexilc("run", *args, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     df = pd.read_parquet(tmp_path / "run" / "errors.parquet")
     for k in (1, 2):  # v_{k+1} = v_k + 3 e_q,k, read back from the file
         a, b = (df[df.trial == i].sort_values(["k", "joint"]) for i in (k, k + 1))
         np.testing.assert_allclose(b.v.to_numpy(), a.v.to_numpy() + 3.0 * a.e_q.to_numpy(), atol=1e-12)
-    res = flexilc("analyze", *TARGET, f"hydra.run.dir={tmp_path / 'an'}", cwd=tmp_path)
+    res = flexilc("analyze", *args, f"hydra.run.dir={tmp_path / 'an'}", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
     out = json.loads((tmp_path / "an" / "analysis.json").read_text())
     assert out["learner"] == "p_type" and out["order"] == 1

@@ -4,6 +4,7 @@
 from pathlib import Path
 
 import pytest
+from omegaconf import OmegaConf
 
 from flexilc.config.build import check_run
 from flexilc.config.compose import CONFIG_DIR, compose_config
@@ -53,3 +54,48 @@ def test_the_sweeps_check_refuses_what_the_build_refuses_with_the_same_words(ove
     with pytest.raises(ConfigError) as checked:
         check_run(cfg, {})
     assert str(checked.value) == str(built.value)
+
+
+def damped_pd(kp, kd, n):
+    """A feedback law of this module's: motor-side PD without the reference's velocity feed-forward."""
+    from flexilc.sim.feedback import LinearFeedback, motor_pd
+    gains = motor_pd(kp, kd, n=n).gains.copy()
+    gains[2] = 0.0
+    return LinearFeedback(gains=gains, name="damped_pd")
+
+
+def plugin_dir(tmp_path, group: str, name: str, text: str) -> str:
+    """``tmp_path`` as a config directory holding ``<group>/<name>.yaml``; the override that puts it on Hydra's search path."""
+    (tmp_path / group).mkdir(exist_ok=True)
+    (tmp_path / group / f"{name}.yaml").write_text(text)
+    return f"hydra.searchpath=[file://{tmp_path}]"
+
+
+def test_a_feedback_law_of_ones_own_is_built_from_its_yaml(tmp_path):
+    """Named by `_target_`, called with its keys and the number of joints; `gravity_compensation` stays the build's."""
+    path = plugin_dir(tmp_path, "feedback", "damped", f"_target_: {__name__}.damped_pd\nkp: [500.0]\nkd: [100.0]\n"
+                                                      "gravity_compensation: true\n")
+    exp = Experiment.from_overrides(path, "feedback=damped")
+    assert exp.loop.feedback.name == "damped_pd" and exp.loop.feedback.gains[:, 0].tolist() == [0, 500, 0, 0, 100]
+    assert exp.loop.feedforward is not None  # the nominal model's gravity, as for a shipped law
+    with pytest.raises(ConfigError, match=r"^feedback.kp is required by feedback._target_=tests.config.test_build.damped_pd$"):
+        Experiment.from_overrides(path, "feedback=damped", "~feedback.kp")
+    unknown = r"^feedback.kq is not a parameter of feedback._target_=\S+damped_pd \(its parameters: kp, kd\)"
+    with pytest.raises(ConfigError, match=unknown):
+        Experiment.from_overrides(path, "feedback=damped", "+feedback.kq=1")
+    plugin_dir(tmp_path, "feedback", "gains", "_target_: numpy.ones\nshape: [5, 2]\n")
+    with pytest.raises(ConfigError, match="feedback._target_ must return a flexilc.sim.feedback.LinearFeedback, got ndarray"):
+        Experiment.from_overrides(path, "feedback=gains")
+
+
+def test_a_shipped_option_without_its_schema_is_built_on_it(tmp_path):
+    """A YAML of a shipped kind that leaves out the schema line, and a saved run's plain config: each key it
+    lacks takes the group schema's default, the keys it has their values."""
+    path = plugin_dir(tmp_path, "learner", "mine", "name: mine\nkind: norm_optimal\nw_dv: [1.0e-6]\n")
+    learner = Experiment.from_overrides(path, "learner=mine").learner
+    assert learner.w_dv.tolist() == [1e-6, 1e-6] and learner.w_e.tolist() == [1.0, 1.0] and learner.linearize == "every_trial"
+    cfg = compose_config(["learner=pd_q_third", "plant=planar_chain"])
+    saved = OmegaConf.create(OmegaConf.to_container(cfg))  # as .hydra/config.yaml reads back: no schema
+    built, again = Experiment.from_config(cfg), Experiment.from_config(saved)
+    assert again.learner.lead == built.learner.lead == 155 and again.learner.B.tolist() == built.learner.B.tolist()
+    assert again.loop.plant.kernel_params().tolist() == built.loop.plant.kernel_params().tolist()

@@ -1,6 +1,6 @@
-"""A damaged numba cache (flexilc.sim.kernel_cache, flexilc.jit) costs one warning line and a
-recompile, not every later run: real `flexilc run` processes on a copy of the kernel cache
-(NUMBA_CACHE_DIR; the shared cache is only read)."""
+"""A damaged numba cache (flexilc.jit; the kernels built around a plant and a reference among them) costs
+one warning line and a recompile, not every later run: real `flexilc run` processes on a copy of the
+kernel cache (NUMBA_CACHE_DIR; the shared cache is only read)."""
 
 import inspect
 import os
@@ -12,8 +12,8 @@ import pytest
 from numba.core.caching import _CacheLocator
 
 from flexilc.io.parquet import read_summary
-from flexilc.reference.cosine import _sample
-from flexilc.sim.kernel import kernels_for
+from flexilc.reference.base import sampler
+from flexilc.sim.kernel import trial_kernel
 from tests.helpers.experiments import setup_for
 
 pytestmark = pytest.mark.e2e  # flexilc run in child processes, each with its cache
@@ -27,9 +27,9 @@ def good_run():
     it loaded (or compiled) from this process's cache: the trial kernel, the plant's and the reference's."""
     exp = setup_for("trials=2")
     history = exp.run()
-    plant = exp.loop.plant
-    return history.max_abs("e_q").ravel(), {"rk4_trial": kernels_for(plant).rk4_trial, "accel": type(plant).accel,
-                                             "_sample": _sample}
+    plant, reference = exp.loop.plant, exp.loop.reference
+    return history.max_abs("e_q").ravel(), {"rk4_trial": trial_kernel(plant, reference), "accel": type(plant).accel,
+                                             "sample": sampler(type(reference))}
 
 
 def copy_cache(dispatchers: dict, dest):

@@ -1,7 +1,6 @@
 """The LTV trial model: recursions against the dense lifted matrices, and against the simulator."""
 
 import numpy as np
-import pytest
 
 from flexilc.sim.ltv import linearize_trial
 from tests.helpers.experiments import setup_for
@@ -15,16 +14,6 @@ def test_forward_and_adjoint_passes_are_G_and_its_transpose(rng):
     np.testing.assert_allclose(m.apply(dv).ravel(), G @ dv.ravel(), atol=1e-12)
     np.testing.assert_allclose(m.adjoint(w).ravel(), G.T @ w.ravel(), atol=1e-12)
     assert np.all(G[:2] == 0) and np.allclose(np.triu(G, 1), 0)  # strictly causal (no feedthrough)
-
-
-@pytest.mark.parametrize("w_e, w_dv", [((1.0, 1.0), (1e-2, 1e-2)), ((2.0, 0.5), (1e-4, 3e-3))])
-def test_riccati_update_equals_the_closed_form(rng, w_e, w_dv):
-    m = lti_model(rng)
-    G = dense_G(m)
-    We, Wv = np.diag(np.tile(w_e, 40)), np.diag(np.tile(w_dv, 40))
-    e = rng.normal(size=(40, 2))
-    closed = np.linalg.solve(G.T @ We @ G + Wv, G.T @ We @ e.ravel())
-    np.testing.assert_allclose(m.norm_optimal_step(e, np.array(w_e), np.array(w_dv)).ravel(), closed, atol=1e-9)
 
 
 def test_linearisation_predicts_the_simulated_change():

@@ -1,11 +1,17 @@
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 from flexilc.analysis.linearize import linearize_at_rest
 from flexilc.config.compose import compose_config
+from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
+from flexilc.plant import TwoLinkElastic
+from flexilc.reference import CosineReference
 from flexilc.sim import ClosedLoop, TimeGrid
+from flexilc.sim.feedback import LinearFeedback
+from tests.helpers.ode import two_link_trial
 
 
 def test_default_closed_loop_is_stable(default_setup):
@@ -44,20 +50,10 @@ def test_rk4_is_fourth_order(default_setup):
 def test_first_trial_matches_an_independent_adaptive_integration(default_setup):
     """The compiled RK4 trial agrees with scipy's DOP853 on the NumPy model terms to 1e-7 rad."""
     loop = default_setup.nominal
-    plant, fb, ref = loop.plant, loop.feedback, loop.reference
-    K, J = np.array(plant.K), np.array(plant.J)
-
-    def rhs(t, x):
-        q, dq, th, dth = x[:2], x[2:4], x[4:6], x[6:]
-        qd, dqd, _ = (s[0] for s in ref.sample(np.array([t])))
-        u = fb.torque(x, qd, dqd, np.zeros(2))
-        ddq = np.linalg.solve(plant.mass_matrix(q), -plant.coriolis(q, dq) - plant.gravity(q) - K * (q - th))
-        return np.concatenate([dq, ddq, dth, (u + K * (q - th)) / J])
-
     t = loop.grid.t[:2501]  # up to the kink at 2.5 s, where the adaptive step would need a restart
-    sol = solve_ivp(rhs, (0, t[-1]), loop.initial_state(), method="DOP853", t_eval=t, rtol=1e-11, atol=1e-12)
+    x = two_link_trial(loop, t, lambda time: [s[0] for s in loop.reference.sample(np.array([time]))[:2]])
     res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
-    assert np.abs(sol.y.T[:, :2] - res.x[:2501, :2]).max() < 1e-7
+    assert np.abs(x[:, :2] - res.x[:2501, :2]).max() < 1e-7
 
 
 def test_v_shape_is_checked(default_setup):
@@ -65,30 +61,32 @@ def test_v_shape_is_checked(default_setup):
         default_setup.nominal.simulate(default_setup.nominal.initial_state(), np.zeros((10, 2)))
 
 
-def test_a_plant_without_a_compiled_kernel_is_refused():
-    """A registered plant class that names no `accel` is never simulated with the two-link physics."""
-    from dataclasses import dataclass
+@dataclass(frozen=True)
+class FakeArm:
+    """A plant class that names no compiled ``accel``: the two-link arm's parameters and nothing more."""
 
-    from flexilc.errors import ConfigError
-    from flexilc.plant import PLANTS, TwoLinkElastic
-    from flexilc.reference.cosine import CosineReference
-    from flexilc.sim import ClosedLoop, TimeGrid
-    from flexilc.sim.feedback import LinearFeedback
+    n_joints = 2
 
-    @dataclass(frozen=True)
-    class FakeArm:
-        n_joints = 2
+    def kernel_params(self):
+        return TwoLinkElastic().kernel_params()
 
-        def kernel_params(self):
-            return TwoLinkElastic().kernel_params()
 
-    PLANTS["fake_arm"] = FakeArm
-    try:
-        with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
-            ClosedLoop(FakeArm(), LinearFeedback(np.zeros((5, 2)), "none"), CosineReference(), TimeGrid(1e-3, 0.1))
-        from tests.helpers.experiments import setup_for
-        with pytest.raises(ConfigError, match="FakeArm has no compiled kernel"):
-            setup_for("plant.model=fake_arm", "plant.m1=null", "plant.m2=null", "plant.L1=null", "plant.L2=null",
-                      "plant.g=null", "plant.J=null", "plant.K=null", "plant.F1=null", "plant.Fm=null")
-    finally:
-        del PLANTS["fake_arm"]
+@dataclass(frozen=True)
+class FakeReference(CosineReference):
+    """The paper's move under another name, with no compiled ``evaluate`` of its own."""
+
+    evaluate = None
+
+
+def test_a_plant_or_reference_without_a_compiled_kernel_is_refused(tmp_path):
+    """Never simulated with another class's physics or motion: a ConfigError naming the class, built directly
+    or from a config (a plug-in option in a directory of its own on Hydra's search path)."""
+    no_feedback = LinearFeedback(np.zeros((5, 2)), "none")
+    with pytest.raises(ConfigError, match="plant FakeArm has no compiled kernel"):
+        ClosedLoop(FakeArm(), no_feedback, CosineReference(), TimeGrid(1e-3, 0.1))
+    with pytest.raises(ConfigError, match="reference FakeReference has no compiled `evaluate`"):
+        ClosedLoop(TwoLinkElastic(), no_feedback, FakeReference(), TimeGrid(1e-3, 0.1))
+    (tmp_path / "plant").mkdir()
+    (tmp_path / "plant" / "fake_arm.yaml").write_text(f"_target_: {__name__}.FakeArm\n")
+    with pytest.raises(ConfigError, match="plant FakeArm has no compiled kernel"):
+        Experiment.from_overrides(f"hydra.searchpath=[file://{tmp_path}]", "plant=fake_arm")
