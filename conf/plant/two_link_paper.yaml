@@ -12,3 +12,4 @@ J: [5.0, 5.0]      # kg·m², rotor inertias (the paper's R)
 K: [1000.0, 1000.0]  # N·m/rad, joint stiffness
 F1: [0.0, 0.0]     # N·m·s/rad, link-side viscous friction
 Fm: [0.0, 0.0]     # N·m·s/rad, motor-side viscous friction
+u_max: null        # N·m, drive torque limits, clip(u, -u_max, u_max) (one for all joints, or one per joint); null = none

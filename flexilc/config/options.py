@@ -52,13 +52,16 @@ class Option:
 class PlantOption(Option):
     """A shipped arm, chosen by ``plant.model``. A key left null takes the arm's own default. Every arm has
     elastic joints: rotor inertias J (kg·m²), stiffnesses K (N·m/rad), link- and motor-side friction F1, Fm
-    (N·m·s/rad), each per joint (one number for every joint, or one per joint)."""
+    (N·m·s/rad), each per joint (one number for every joint, or one per joint), and drives whose torque
+    limits are ``u_max`` (N·m, > 0, ``inf`` for none, per joint as the others; null: no limit, except for
+    ``model: urdf``, whose null is the URDF's effort limits). The drive applies clip(u, −u_max, u_max)."""
 
     select = "model"
     J: list[float] | None = None
     K: list[float] | None = None
     F1: list[float] | None = None
     Fm: list[float] | None = None
+    u_max: list[float] | None = None
 
 
 @dataclass

@@ -208,8 +208,9 @@ def accel(p, x, u, ddq, ddth):
         ddq[i] = s / M[i, i]
 
 
-def _per_joint(name: str, value, n: int, positive: bool, size: str = "") -> tuple:
-    """``value`` as n numbers (one number is for every joint); ``size`` says where n comes from."""
+def _per_joint(name: str, value, n: int, positive: bool, size: str = "", none: str = "") -> tuple:
+    """``value`` as n numbers (one number is for every joint); ``size`` says where n comes from; ``none``,
+    if given, lets ``inf`` through and is what it means (``no limit``)."""
     arr = np.atleast_1d(np.asarray(value, dtype=float)).ravel()
     if arr.size == 1:
         arr = np.full(n, arr[0])
@@ -217,10 +218,31 @@ def _per_joint(name: str, value, n: int, positive: bool, size: str = "") -> tupl
         raise ConfigError(f"plant.{name} has {arr.size} entries but {size or f'the arm has {n} joints'}: give one number "
                           f"or {n} (one per joint), got {arr.tolist()}")
     for i, v in enumerate(arr):
-        if not np.isfinite(v) or (v <= 0 if positive else v < 0):
+        if np.isnan(v) or (np.isinf(v) and not (none and v > 0)) or (v <= 0 if positive else v < 0):
             kind = "a positive" if positive else "a non-negative"
-            raise ConfigError(f"plant.{name}[{i}] must be {kind} number, got {v}")
+            raise ConfigError(f"plant.{name}[{i}] must be {kind} number{f' (inf: {none})' if none else ''}, got {v}")
     return tuple(arr.tolist())
+
+
+def torque_limits(value, n: int, size: str = "") -> tuple:
+    """The drives' torque limits u_max, N·m, as n numbers, ``inf`` where a joint has none.
+
+    Parameters
+    ----------
+    value : None, float or sequence of float
+        The config's ``plant.u_max``: None for no limit on any joint, one number for every joint or n;
+        ``inf`` for no limit on a joint.
+    n : int
+        Joints of the arm.
+    size : str
+        Where n comes from, for the error (default: "the arm has n joints").
+
+    Raises
+    ------
+    ConfigError
+        One line naming the value: a count other than 1 or n, or a limit not > 0 (zero, negative, NaN).
+    """
+    return (np.inf,) * n if value is None else _per_joint("u_max", value, n, True, size, none="no limit")
 
 
 @dataclass(frozen=True)
@@ -247,6 +269,9 @@ class ElasticChain:
         Rotor inertias, kg·m², and joint stiffnesses, N·m/rad (> 0).
     F1, Fm : tuple of n float
         Link- and motor-side viscous friction, N·m·s/rad (≥ 0).
+    u_max : tuple of n float, optional
+        The drives' torque limits, N·m (> 0; ``inf`` or None: no limit): the drive applies
+        clip(u, −u_max, u_max) of the commanded torque u (:mod:`flexilc.sim.kernel`).
     name : str
         What the chain is (``planar_chain``, the URDF's robot name), for messages.
     """
@@ -262,6 +287,7 @@ class ElasticChain:
     K: tuple
     F1: tuple = ()
     Fm: tuple = ()
+    u_max: tuple | None = None
     name: str = "chain"
     _packed: np.ndarray = field(init=False, repr=False, compare=False)
 
@@ -288,6 +314,7 @@ class ElasticChain:
         object.__setattr__(self, "K", _per_joint("K", self.K, n, True))
         object.__setattr__(self, "F1", _per_joint("F1", self.F1 or 0.0, n, False))
         object.__setattr__(self, "Fm", _per_joint("Fm", self.Fm or 0.0, n, False))
+        object.__setattr__(self, "u_max", torque_limits(self.u_max, n))
         per_joint = np.concatenate([self.rotation.reshape(n, 9), self.translation, self.axis, self.mass[:, None],
                                     self.com, self.inertia.reshape(n, 9)], axis=1)
         packed = np.concatenate([[n], self.g_world, per_joint.ravel(), self.J, self.K, self.F1, self.Fm])

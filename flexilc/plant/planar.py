@@ -12,10 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from flexilc.errors import ConfigError
-from flexilc.plant.chain import ElasticChain, _per_joint
+from flexilc.plant.chain import ElasticChain, _per_joint, torque_limits
 
 
-def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, F1=0.0, Fm=0.0) -> ElasticChain:  # noqa: E741
+def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, F1=0.0, Fm=0.0,  # noqa: E741
+                 u_max=None) -> ElasticChain:
     """An n-link planar elastic-joint arm.
 
     Parameters
@@ -32,6 +33,8 @@ def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, 
         Inertia of each link about its centre of mass, kg·m² (≥ 0).
     J, K, F1, Fm : float or sequence of n float
         Rotor inertias (kg·m²), stiffnesses (N·m/rad), link- and motor-side friction (N·m·s/rad).
+    u_max : float or sequence of n float, optional
+        The drives' torque limits, N·m (None: no limit; see :class:`~flexilc.plant.chain.ElasticChain`).
     """
     if not isinstance(n, (int, np.integer)) or n < 1:
         raise ConfigError(f"plant.n must be an integer ≥ 1, got {n}")
@@ -41,6 +44,7 @@ def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, 
     m, L = np.array(_per_joint("m", m, n, True, size)), np.array(_per_joint("L", L, n, True, size))
     lc = L if lc is None else np.array(_per_joint("lc", lc, n, False, size))
     I = np.array(_per_joint("I", I, n, False, size))  # noqa: E741
+    u_max = torque_limits(u_max, n, size)
     translation = np.zeros((n, 3))
     translation[1:, 0] = L[:-1]
     com = np.zeros((n, 3))
@@ -49,4 +53,5 @@ def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, 
     inertia[:, 2, 2] = I
     axis = np.tile([0.0, 0.0, 1.0], (n, 1))
     return ElasticChain(rotation=np.tile(np.eye(3), (n, 1, 1)), translation=translation, axis=axis, mass=m, com=com,
-                        inertia=inertia, g_world=np.array([0.0, -g, 0.0]), J=J, K=K, F1=F1, Fm=Fm, name="planar_chain")
+                        inertia=inertia, g_world=np.array([0.0, -g, 0.0]), J=J, K=K, F1=F1, Fm=Fm, u_max=u_max,
+                        name="planar_chain")

@@ -23,6 +23,7 @@ import numpy as np
 
 from flexilc.errors import ConfigError
 from flexilc.jit import njit_cached
+from flexilc.plant.chain import torque_limits
 
 #: Offsets of the per-joint blocks in the packed kernel vector
 #: (m1, m2, L1, L2, g, J1, J2, K1, K2, F1_1, F1_2, Fm_1, Fm_2), see :meth:`TwoLinkElastic.kernel_params`.
@@ -85,6 +86,9 @@ class TwoLinkElastic:
         Joint stiffnesses (diagonal of K), N·m/rad (> 0).
     F1, Fm : tuple of 2 float
         Viscous friction at the link and motor side, N·m·s/rad (≥ 0).
+    u_max : tuple of 2 float, optional
+        The drives' torque limits, N·m (> 0; ``inf`` or None: no limit): the drive applies
+        clip(u, −u_max, u_max) of the commanded torque u (:mod:`flexilc.sim.kernel`).
     """
 
     m1: float = 0.5
@@ -96,6 +100,7 @@ class TwoLinkElastic:
     K: tuple = (1000.0, 1000.0)
     F1: tuple = (0.0, 0.0)
     Fm: tuple = (0.0, 0.0)
+    u_max: tuple | None = None
 
     n_joints = 2
     #: Compiled accelerations, bound into the RK4 kernels by :func:`flexilc.sim.kernel.compiled_for`.
@@ -109,6 +114,7 @@ class TwoLinkElastic:
             if len(val) != 2:
                 raise ConfigError(f"plant.{name} must have 2 entries (one per joint), got {list(val)}")
             object.__setattr__(self, name, val)
+        object.__setattr__(self, "u_max", torque_limits(self.u_max, 2))
         positive = {"m1": self.m1, "m2": self.m2, "L1": self.L1, "L2": self.L2}
         positive.update({f"J[{i}]": v for i, v in enumerate(self.J)})
         positive.update({f"K[{i}]": v for i, v in enumerate(self.K)})

@@ -5,7 +5,8 @@ joint gets an elastic transmission (K, J, F1, Fm from the config). A robot of th
 ``example-robot-data`` package is chosen by name (``robot: ur5``), a file of your own by path
 (``path: my_arm.urdf``). ``joints`` keeps a subset of the joints by name; the others are locked
 at ``q_locked`` (rad, default 0) and their bodies become part of their parents, as
-``pinocchio.buildReducedModel`` does.
+``pinocchio.buildReducedModel`` does. The drives' torque limits ``u_max`` (N·m per kept joint) are the
+URDF's effort limits unless given (a joint whose URDF sets no positive, finite effort has none).
 """
 
 from __future__ import annotations
@@ -50,8 +51,10 @@ def load_model(robot: str | None = None, path: str | None = None):
         raise ConfigError(f"plant.robot: example-robot-data has no robot {robot!r} ({exc})") from None
 
 
-def chain_from_model(model, J, K, F1=0.0, Fm=0.0, joints=None, q_locked=None, name: str = "urdf") -> ElasticChain:
-    """The elastic chain of a Pinocchio model, keeping ``joints`` (names; default all)."""
+def chain_from_model(model, J, K, F1=0.0, Fm=0.0, joints=None, q_locked=None, name: str = "urdf",
+                     u_max=None) -> ElasticChain:
+    """The elastic chain of a Pinocchio model, keeping ``joints`` (names; default all); ``u_max`` (N·m per
+    kept joint) None takes the model's effort limits (``model.effortLimit``; none where not positive and finite)."""
     pin = _pinocchio()
     names = list(model.names)[1:]
     if joints is not None:
@@ -82,12 +85,18 @@ def chain_from_model(model, J, K, F1=0.0, Fm=0.0, joints=None, q_locked=None, na
         placement, body = model.jointPlacements[i], model.inertias[i]
         rotation[i - 1], translation[i - 1] = placement.rotation, placement.translation
         mass[i - 1], com[i - 1], inertia[i - 1] = body.mass, body.lever, body.inertia
+    if u_max is None:
+        effort = np.asarray(model.effortLimit, dtype=float)
+        u_max = np.where(np.isfinite(effort) & (effort > 0), effort, np.inf) if effort.shape == (n,) else None
     return ElasticChain(rotation=rotation, translation=translation, axis=axis, mass=mass, com=com, inertia=inertia,
-                        g_world=np.asarray(model.gravity.linear, dtype=float), J=J, K=K, F1=F1, Fm=Fm, name=name)
+                        g_world=np.asarray(model.gravity.linear, dtype=float), J=J, K=K, F1=F1, Fm=Fm, u_max=u_max,
+                        name=name)
 
 
 def urdf_chain(J, K, F1=0.0, Fm=0.0, robot: str | None = None, path: str | None = None, joints=None,
-               q_locked=None) -> ElasticChain:
-    """An elastic chain from a URDF (see the module docstring); J, K, F1, Fm per kept joint, SI units."""
+               q_locked=None, u_max=None) -> ElasticChain:
+    """An elastic chain from a URDF (see the module docstring); J, K, F1, Fm, u_max per kept joint, SI units
+    (u_max None: the URDF's effort limits)."""
     model = load_model(robot, path)
-    return chain_from_model(model, J=J, K=K, F1=F1, Fm=Fm, joints=joints, q_locked=q_locked, name=robot or str(path))
+    return chain_from_model(model, J=J, K=K, F1=F1, Fm=Fm, joints=joints, q_locked=q_locked, name=robot or str(path),
+                            u_max=u_max)

@@ -5,6 +5,12 @@ the feedback law and the reference are evaluated at every stage time, and the me
 signals at sample j are the state x(t_j) and the link acceleration given by the model at
 x(t_j) and v(t_j), which is also the first RK4 stage.
 
+The drive: the commanded motor torque u = feedback + v (v includes any feed-forward) is applied
+as clip(u, −u_max, u_max), at every stage, as a saturating drive does; the limits are row 5 of the
+``fb`` array (:attr:`flexilc.sim.trial.ClosedLoop.kernel_args`), ``inf`` where a joint has none, so
+an unlimited arm takes the same arithmetic as before the clip (bit for bit) and no branch on a plant
+code. The kernels record the commanded u; the applied torque is its clip.
+
 Each plant class names its compiled accelerations as the class attribute ``accel``
 (``accel(p, x, u, ddq, ddth)``, see :func:`flexilc.plant.two_link.accel`) and each reference class
 its compiled q_d(t) as ``evaluate`` (``evaluate(p, t, qd, dqd, ddqd)``, :class:`flexilc.reference.Reference`).
@@ -81,14 +87,21 @@ def make_stages(plant_accel, reference_at) -> Stages:
     """The :class:`Stages` of the closed loop around ``plant_accel`` and ``reference_at`` (a reference's ``evaluate``)."""
 
     @njit(inline="always", error_model="numpy")
-    def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ddq, ddth, qd, dqd, ddqd):
-        """dx/dt of the closed loop at (t, x) with the held learning input v[j]; also writes u."""
+    def _closed_loop(p, fb, ref_p, t, x, v, j, dx, u, ua, ddq, ddth, qd, dqd, ddqd):
+        """dx/dt of the closed loop at (t, x) with the held learning input v[j]; also writes the commanded
+        torque u and the applied one ua = clip(u, −fb[5], fb[5]) (N·m, shape (n,))."""
         n = v.shape[1]
         reference_at(ref_p, t, qd, dqd, ddqd)
         for i in range(n):
             u[i] = (fb[0, i] * (qd[i] - x[i]) + fb[1, i] * (qd[i] - x[2 * n + i]) + fb[2, i] * dqd[i]
                     - fb[3, i] * x[n + i] - fb[4, i] * x[3 * n + i] + v[j, i])
-        plant_accel(p, x, u, ddq, ddth)
+            a, limit = u[i], fb[5, i]
+            if a > limit:
+                a = limit
+            elif a < -limit:
+                a = -limit
+            ua[i] = a
+        plant_accel(p, x, ua, ddq, ddth)
         for i in range(n):
             dx[i] = x[n + i]
             dx[n + i] = ddq[i]
@@ -96,20 +109,20 @@ def make_stages(plant_accel, reference_at) -> Stages:
             dx[3 * n + i] = ddth[i]
 
     @njit(inline="always", error_model="numpy")
-    def _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
+    def _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, out, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd):
         """Stages 2–4 of the RK4 step from (t, x), given its first stage k1, with the held input v[j];
         writes x(t + dt) into ``out`` (which may be ``x`` itself: x is read only before the last loop)."""
         nx = x.shape[0]
         h2 = 0.5 * dt
         for m in range(nx):
             xs[m] = x[m] + h2 * k1[m]
-        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k2, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k2, u, ua, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             xs[m] = x[m] + h2 * k2[m]
-        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k3, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + h2, xs, v, j, k3, u, ua, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             xs[m] = x[m] + dt * k3[m]
-        _closed_loop(p, fb, ref_p, t + dt, xs, v, j, k4, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t + dt, xs, v, j, k4, u, ua, ddq, ddth, qd, dqd, ddqd)
         for m in range(nx):
             out[m] = x[m] + dt / 6.0 * (k1[m] + 2.0 * k2[m] + 2.0 * k3[m] + k4[m])
 
@@ -127,20 +140,21 @@ def _make_trial(stages: Stages, cached):
 
     @cached
     def rk4_trial(p, fb, ref_p, x0, v, dt, q_bound, X, DDQ, U):
-        """Simulate one trial; fill X (N, 4n), DDQ (N, n), U (N, n) in place.
+        """Simulate one trial; fill X (N, 4n), DDQ (N, n) and U (N, n), the commanded torque, in place.
 
         Parameters
         ----------
         p : ndarray
             Packed plant parameters.
-        fb : ndarray, shape (5, n)
-            Linear feedback gains (:class:`flexilc.sim.feedback.LinearFeedback`).
+        fb : ndarray, shape (6, n)
+            The drive: rows 0–4 the linear feedback gains (:class:`flexilc.sim.feedback.LinearFeedback`),
+            row 5 the torque limits u_max, N·m (``inf``: none).
         ref_p : ndarray
             Packed reference parameters (the reference's ``kernel_params()``).
         x0 : ndarray, shape (4n,)
             Initial state.
         v : ndarray, shape (N, n)
-            Learning input at the samples, N·m.
+            Learning input at the samples (plus any feed-forward), N·m.
         dt : float
             Step, s.
         q_bound : float
@@ -160,6 +174,7 @@ def _make_trial(stages: Stages, cached):
         k3 = np.empty(nx)
         k4 = np.empty(nx)
         u = np.empty(n)
+        ua = np.empty(n)
         ddq = np.empty(n)
         ddth = np.empty(n)
         qd = np.empty(n)
@@ -169,7 +184,7 @@ def _make_trial(stages: Stages, cached):
             t = j * dt
             for m in range(nx):
                 X[j, m] = x[m]
-            _closed_loop(p, fb, ref_p, t, x, v, j, k1, u, ddq, ddth, qd, dqd, ddqd)
+            _closed_loop(p, fb, ref_p, t, x, v, j, k1, u, ua, ddq, ddth, qd, dqd, ddqd)
             bad = False
             for i in range(n):
                 DDQ[j, i] = ddq[i]
@@ -183,7 +198,7 @@ def _make_trial(stages: Stages, cached):
                 return j
             if j == N - 1:
                 break
-            _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, x, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+            _rk4_stages_2_to_4(p, fb, ref_p, t, x, v, j, dt, x, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
         return -1
 
     return rk4_trial

@@ -1,6 +1,6 @@
 /* Reference C implementation of one RK4 trial of the two-link elastic-joint arm under
- * the linear feedback form of flexilc.feedback, with the same conventions as
- * flexilc/sim/kernel.py. Used only by `flexilc bench` to measure the compiled
+ * the linear feedback form of flexilc.feedback and the drive's torque clip, with the same
+ * conventions as flexilc/sim/kernel.py. Used only by `flexilc bench` to measure the compiled
  * kernel against plain C on the same machine in the same run. */
 #include <math.h>
 
@@ -23,22 +23,25 @@ static void accel(const double *p, const double *x, const double *u, double *ddq
 
 static void closed_loop(const double *p, const double *fb, const double *r, double t, const double *x,
                         const double *v, double *dx, double *u, double *ddq) {
-    double qd[2], dqd[2], ddth[2];
+    double qd[2], dqd[2], ddth[2], ua[2];
     if (t <= r[1]) {
         double c = cos(r[0] * t), s = sin(r[0] * t);
         for (int i = 0; i < 2; i++) { qd[i] = r[2 + i] + r[4 + i] * (1.0 - c); dqd[i] = r[4 + i] * r[0] * s; }
     } else {
         for (int i = 0; i < 2; i++) { qd[i] = r[6 + i]; dqd[i] = 0.0; }
     }
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < 2; i++) {
         u[i] = fb[i] * (qd[i] - x[i]) + fb[2 + i] * (qd[i] - x[4 + i]) + fb[4 + i] * dqd[i]
              - fb[6 + i] * x[2 + i] - fb[8 + i] * x[6 + i] + v[i];
-    accel(p, x, u, ddq, ddth);
+        double a = u[i], limit = fb[10 + i];  /* the drive applies clip(u, -u_max, u_max); inf: none */
+        ua[i] = a > limit ? limit : (a < -limit ? -limit : a);
+    }
+    accel(p, x, ua, ddq, ddth);
     for (int i = 0; i < 2; i++) { dx[i] = x[2 + i]; dx[2 + i] = ddq[i]; dx[4 + i] = x[6 + i]; dx[6 + i] = ddth[i]; }
 }
 
-/* p: 13 plant parameters; fb: 5x2 gains row-major; r: 8 reference parameters;
- * v: N x 2; X: N x 8; DDQ, U: N x 2. Returns -1, or the first non-finite sample. */
+/* p: 13 plant parameters; fb: 6x2 row-major, the 5 rows of gains and the torque limits u_max; r: 8 reference parameters;
+ * v: N x 2; X: N x 8; DDQ, U (commanded torque): N x 2. Returns -1, or the first non-finite sample. */
 int rk4_trial(const double *p, const double *fb, const double *r, const double *x0, const double *v,
               int N, double dt, double *X, double *DDQ, double *U) {
     double x[8], xs[8], k1[8], k2[8], k3[8], k4[8], u[2], ddq[2];

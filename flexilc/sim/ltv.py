@@ -122,10 +122,10 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
     _closed_loop, _rk4_stages_2_to_4 = stages.closed_loop, stages.rk4_stages_2_to_4
 
     @njit(inline="always", error_model="numpy")
-    def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd):
+    def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd):
         """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
-        _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ddq, ddth, qd, dqd, ddqd)
-        _rk4_stages_2_to_4(p, fb, ref_p, t, x, vj, 0, dt, out, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+        _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ua, ddq, ddth, qd, dqd, ddqd)
+        _rk4_stages_2_to_4(p, fb, ref_p, t, x, vj, 0, dt, out, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
 
     @cached
     def rk4_step_jacobians(p, fb, ref_p, X, v, dt, h, PHI, GAM):
@@ -133,7 +133,8 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
 
         Central differences of :func:`_rk4_step` (the step the trial kernel takes,
         :func:`flexilc.sim.kernel.trial_kernel`), so the linear time-varying model
-        δx_{j+1} = Φ_j δx_j + Γ_j δv_j is the exact first-order model of the simulated trial map, up to O(h²).
+        δx_{j+1} = Φ_j δx_j + Γ_j δv_j is the exact first-order model of the simulated trial map, up to O(h²),
+        the drive's clip included (a torque held at its limit over the step does not respond: Γ_j = 0 there).
 
         Parameters
         ----------
@@ -153,7 +154,8 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
         N, n = v.shape
         nx = X.shape[1]
         k1, k2, k3, k4, xs = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-        u, ddq, ddth, qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        u, ua, ddq, ddth = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
         plus, minus, xp = np.empty(nx), np.empty(nx), np.empty(nx)
         vj = np.empty((1, n))
         for j in range(N - 1):
@@ -164,18 +166,18 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
                 for m in range(nx):
                     xp[m] = X[j, m]
                 xp[c] = X[j, c] + h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
                 xp[c] = X[j, c] - h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
                 for m in range(nx):
                     PHI[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
             for m in range(nx):
                 xp[m] = X[j, m]
             for c in range(n):
                 vj[0, c] = v[j, c] + h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+                _rk4_step(p, fb, ref_p, t, xp, vj, dt, plus, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
                 vj[0, c] = v[j, c] - h
-                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ddq, ddth, qd, dqd, ddqd)
+                _rk4_step(p, fb, ref_p, t, xp, vj, dt, minus, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd)
                 vj[0, c] = v[j, c]
                 for m in range(nx):
                     GAM[j, m, c] = (plus[m] - minus[m]) / (2.0 * h)
@@ -196,7 +198,7 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
         """
         N, n = v.shape
         nx = X.shape[1]
-        dx, u, ddq, ddth = np.empty(nx), np.empty(n), np.empty(n), np.empty(n)
+        dx, u, ua, ddq, ddth = np.empty(nx), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
         qd, dqd, ddqd = np.empty(n), np.empty(n), np.empty(n)
         plus, xp, vj = np.empty(n), np.empty(nx), np.empty((1, n))
         for j in range(N):
@@ -211,7 +213,7 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
                         xp[c] = X[j, c] + sign * h
                     else:
                         vj[0, c - nx] = v[j, c - nx] + sign * h
-                    _closed_loop(p, fb, ref_p, t, xp, vj, 0, dx, u, ddq, ddth, qd, dqd, ddqd)
+                    _closed_loop(p, fb, ref_p, t, xp, vj, 0, dx, u, ua, ddq, ddth, qd, dqd, ddqd)
                     if sign > 0:
                         for i in range(n):
                             plus[i] = ddq[i]

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flexilc.errors import ConfigError
+from flexilc.plant.chain import torque_limits
 from flexilc.reference.base import Reference
 from flexilc.sim.feedback import LinearFeedback
 from flexilc.sim.grid import TimeGrid
@@ -24,7 +25,8 @@ class TrialResult:
     ddq : ndarray, shape (N, n)
         Link acceleration from the model at x(t_j) and v(t_j), rad/s².
     u : ndarray, shape (N, n)
-        Motor torque at the samples, N·m.
+        Commanded motor torque at the samples (feedback + v + feed-forward, before the drive's clip), N·m;
+        the applied torque is :meth:`ClosedLoop.applied` of it.
     bad_sample : int
         −1 if the trial stayed admissible, else the first inadmissible sample index.
     """
@@ -47,7 +49,7 @@ class ClosedLoop:
     ----------
     plant : object
         True plant parameters: a plant of :mod:`flexilc.plant` (``n_joints``, ``kernel_params()``,
-        ``rest_state(q0)`` and a compiled ``accel``).
+        ``rest_state(q0)`` and a compiled ``accel``; ``u_max``, the drives' torque limits, N·m, if it has any).
     feedback : LinearFeedback
         Stabilising feedback u_1 (eq. 2).
     reference : Reference
@@ -80,17 +82,32 @@ class ClosedLoop:
         trial_kernel(self.plant, self.reference)  # refuses a plant or a reference without a compiled kernel
         if self.feedforward is not None and np.shape(self.feedforward) != (self.grid.n_samples, n):
             raise ConfigError(f"feedforward must have shape {(self.grid.n_samples, n)}, got {np.shape(self.feedforward)}")
-        object.__setattr__(self, "_packed", (
-            self.plant.kernel_params(),
-            np.ascontiguousarray(self.feedback.gains, dtype=np.float64), self.reference.kernel_params()))
+        u_max = np.array(torque_limits(getattr(self.plant, "u_max", None), n), dtype=np.float64)
+        drive = np.ascontiguousarray(np.vstack([self.feedback.gains, u_max]), dtype=np.float64)
+        object.__setattr__(self, "_packed", (self.plant.kernel_params(), drive, self.reference.kernel_params()))
 
     @property
     def n_joints(self) -> int:
         return self.plant.n_joints
 
     @property
+    def u_max(self) -> np.ndarray:
+        """The drives' torque limits, N·m, shape (n,), ``inf`` where a joint has none (the plant's ``u_max``)."""
+        return self._packed[1][5].copy()
+
+    @property
+    def limited(self) -> bool:
+        """Whether any drive has a finite torque limit."""
+        return bool(np.any(np.isfinite(self._packed[1][5])))
+
+    def applied(self, u: np.ndarray) -> np.ndarray:
+        """The torque the drives apply for the commanded ``u`` (N·m, shape (..., n)): clip(u, −u_max, u_max)."""
+        return np.clip(u, -self._packed[1][5], self._packed[1][5])
+
+    @property
     def kernel_args(self) -> tuple:
-        """(plant, feedback, reference) parameters packed for the compiled kernels."""
+        """(plant, drive, reference) parameters packed for the compiled kernels; the drive, shape (6, n), is the
+        feedback gains (rows 0–4, :class:`LinearFeedback`) and the torque limits u_max (row 5, N·m, ``inf``: none)."""
         return self._packed
 
     def kernel_input(self, v: np.ndarray) -> np.ndarray:

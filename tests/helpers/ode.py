@@ -7,15 +7,15 @@ from scipy.integrate import solve_ivp
 
 def two_link_trial(loop, t: np.ndarray, desired) -> np.ndarray:
     """The state (len(t), 8) of ``loop`` (a :class:`~flexilc.plant.TwoLinkElastic` under its feedback,
-    v = 0) at the times ``t`` from ``loop.initial_state()``, with ``desired(t) -> (q_d, dq_d)`` (each (2,))
-    as the reference; rtol 1e-11."""
+    v = 0, its drives clipping the torque at ±``plant.u_max``) at the times ``t`` from ``loop.initial_state()``,
+    with ``desired(t) -> (q_d, dq_d)`` (each (2,)) as the reference; rtol 1e-11."""
     plant, fb = loop.plant, loop.feedback
-    K, J = np.array(plant.K), np.array(plant.J)
+    K, J, u_max = np.array(plant.K), np.array(plant.J), np.array(plant.u_max)
 
     def rhs(time, x):
         q, dq, th, dth = x[:2], x[2:4], x[4:6], x[6:]
         qd, dqd = desired(time)
-        u = fb.torque(x, qd, dqd, np.zeros(2))
+        u = np.clip(fb.torque(x, qd, dqd, np.zeros(2)), -u_max, u_max)
         ddq = np.linalg.solve(plant.mass_matrix(q), -plant.coriolis(q, dq) - plant.gravity(q) - K * (q - th))
         return np.concatenate([dq, ddq, dth, (u + K * (q - th)) / J])
 

@@ -1,5 +1,7 @@
 """The LTV trial model: recursions against the dense lifted matrices, and against the simulator."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from flexilc.sim.ltv import linearize_trial
@@ -25,3 +27,19 @@ def test_linearisation_predicts_the_simulated_change():
     actual = loop.simulate(x0, v + dv).x[:, :2] - m.trajectory.x[:, :2]
     predicted = m.apply(dv)
     assert np.abs(actual - predicted).max() < 1e-3 * np.abs(actual).max()
+
+
+def test_a_torque_held_at_its_limit_does_not_respond_to_the_input():
+    """Through the drive's clip: Γ_j = 0 on the steps where the commanded torque is beyond 2 u_max at both
+    ends (every RK4 stage saturated, by more than the difference increment), and ∂x/∂v ≠ 0 where it is within."""
+    base = setup_for("sim.T=0.5").nominal
+    loop = replace(base, plant=replace(base.plant, u_max=(0.5, 0.5)))
+    N = loop.grid.n_samples
+    m = linearize_trial(loop, loop.initial_state(), np.zeros((N, 2)))
+    u = np.abs(m.trajectory.u)
+    held = (u[:-1] > 2 * loop.u_max) & (u[1:] > 2 * loop.u_max)
+    free = (u[:-1] < 0.5 * loop.u_max) & (u[1:] < 0.5 * loop.u_max)
+    assert held.sum(axis=0).min() > 100 and free.sum(axis=0).min() > 5
+    for i in range(2):
+        assert np.all(m.Gamma[held[:, i], :, i] == 0)
+        assert np.all(np.abs(m.Gamma[free[:, i], 6 + i, i]) > 0.5 * loop.grid.dt / loop.plant.J[i])

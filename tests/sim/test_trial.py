@@ -1,4 +1,4 @@
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -90,3 +90,53 @@ def test_a_plant_or_reference_without_a_compiled_kernel_is_refused(tmp_path):
     (tmp_path / "plant" / "fake_arm.yaml").write_text(f"_target_: {__name__}.FakeArm\n")
     with pytest.raises(ConfigError, match="plant FakeArm has no compiled kernel"):
         Experiment.from_overrides(f"hydra.searchpath=[file://{tmp_path}]", "plant=fake_arm")
+
+
+def limited(loop, u_max) -> ClosedLoop:
+    """``loop`` with its plant's drives limited to ``u_max`` (N·m per joint)."""
+    return replace(loop, plant=replace(loop.plant, u_max=tuple(u_max)))
+
+
+def test_the_drive_clips_the_torque_and_the_results_keep_the_commanded_one(default_setup):
+    """Limits of 2 and 1.5 N·m (the feedback alone commands up to 13 / 11 N·m): the rotors accelerate as
+    J ddθ = clip(u) − K(θ − q) − Fm dθ (central differences of dθ at samples saturated on both sides), the
+    trial matches DOP853 with the clipped torque, and TrialResult.u is the commanded torque, beyond the limit."""
+    base = default_setup.nominal
+    loop = limited(base, (2.0, 1.5))
+    assert loop.limited and loop.u_max.tolist() == [2.0, 1.5] and not base.limited and np.all(np.isinf(base.u_max))
+    res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+    assert res.ok
+    over = np.abs(res.u) > loop.u_max
+    assert over.mean(axis=0).min() > 0.3 and np.abs(res.u).max(axis=0).min() > 3.0
+    assert np.array_equal(loop.applied(res.u), np.clip(res.u, -loop.u_max, loop.u_max))
+    dt, K, J, n = loop.grid.dt, np.array(loop.plant.K), np.array(loop.plant.J), 2
+    q, th, dth = res.x[:, :n], res.x[:, 2 * n:3 * n], res.x[:, 3 * n:]
+    for i in range(n):
+        j = np.flatnonzero(over[1:-1, i] & over[:-2, i] & over[2:, i]
+                           & (np.sign(res.u[:-2, i]) == np.sign(res.u[2:, i])))[::97] + 1
+        assert j.size > 5
+        ddth = (dth[j + 1, i] - dth[j - 1, i]) / (2 * dt)
+        expected = (np.sign(res.u[j, i]) * loop.u_max[i] - K[i] * (th[j, i] - q[j, i])) / J[i]
+        assert np.abs(ddth - expected).max() < 1e-4 * np.abs(expected).max()
+    t = loop.grid.t[:2501]
+    x = two_link_trial(loop, t, lambda time: [s[0] for s in loop.reference.sample(np.array([time]))[:2]])
+    assert np.abs(x[:, :2] - res.x[:2501, :2]).max() < 1e-6
+
+
+def test_a_limit_that_never_binds_leaves_every_bit_unchanged(default_setup):
+    """u_max = 1e9 N·m (finite: the clip compares and passes u on) gives the unlimited trial bit for bit."""
+    base = default_setup.nominal
+    v = np.random.default_rng(0).normal(0.0, 1.0, (base.grid.n_samples, 2))
+    free, huge = (lp.simulate(lp.initial_state(), v) for lp in (base, limited(base, (1e9, 1e9))))
+    for a, b in ((free.x, huge.x), (free.ddq, huge.ddq), (free.u, huge.u)):
+        assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize(("u_max", "message"), [
+    ((30.0, 30.0, 30.0), r"plant.u_max has 3 entries but the arm has 2 joints.*\[30.0, 30.0, 30.0\]"),
+    ((30.0, -1.0), r"plant.u_max\[1\] must be a positive number \(inf: no limit\), got -1.0"),
+    ((0.0,), r"plant.u_max\[0\] must be a positive number.*got 0.0"),
+])
+def test_bad_limits_are_one_config_error_naming_the_value(u_max, message):
+    with pytest.raises(ConfigError, match=message):
+        TwoLinkElastic(u_max=u_max)
