@@ -25,6 +25,12 @@ measured:              # how `flexilc learn-step` reads a measured trial of a re
     cutoff_hz: 20.0    # Hz, one pass
     order: 2
   resample: false      # true: a constant-rate log at another period is interpolated onto sim.dt
+  jitter: 0.1          # a time stamp may lie this fraction of sim.dt off its grid time (beyond: a gap or uneven step)
+  v_tol: 1.0e-6        # the log's v must equal the input learn-step issued, to this fraction of its peak (≥ 1 N·m)
+  joints: null         # the config's joints by name, in its order (ROS 2 bags); null: joint1 … jointn, a URDF's own names
+  topics:              # ROS 2 bags (flexilc/io/rosbag.py), both sensor_msgs/msg/JointState
+    states: /joint_states  # q = position, dq = velocity, u = effort (where present)
+    input: /flexilc/v      # the learning input applied, v = effort
 
 output:
   rerun: true          # write run.rrd (Rerun recording) beside the Parquet files

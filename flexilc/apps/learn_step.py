@@ -8,8 +8,15 @@ under the measured trial's input v_k (the arm's rotor states are not measured).
 
 The state directory is a run directory: ``errors.parquet``, ``summary.parquet``, ``run.json``,
 ``run.rrd``, ``.hydra/config.yaml`` for ``flexilc figures`` and ``flexilc view``, plus
-``measured/trial_<k>.npz`` (each measured trial, as read) and ``learner_state.npz`` (the last p
-inputs and measured errors the learner needs, most recent first).
+``session.json`` (the setup it was made with), ``next_input.npz`` (the input it issued last and the
+trial it is for), ``measured/trial_<k>.npz`` (each measured trial, as read) and ``learner_state.npz``
+(the last p inputs and measured errors the learner needs, most recent first).
+
+Safe on hardware: a log continues a session only if its ``v`` is the input the state issued last
+(to ``measured.v_tol`` of its peak), so the same log twice, or the log of another session, is
+refused; a log on a state that does not exist is refused unless ``new`` (a misspelt ``--state``
+does not start a fresh session silently). ``next_input.npz`` is written last: a step that fails
+midway leaves the state asking for the same log again.
 """
 
 from __future__ import annotations
@@ -23,13 +30,14 @@ from omegaconf import OmegaConf
 
 from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
-from flexilc.experiment.record import RUN_FILE, read_run_info
 from flexilc.io.atomic import atomic_path
-from flexilc.io.measured import MeasuredTrial, read_measured
+from flexilc.io.measured import MeasuredTrial, read_log
 from flexilc.run.driver import measured_errors
 from flexilc.run.history import History
 
 STATE_FILE = "learner_state.npz"
+SESSION_FILE = "session.json"
+ISSUED_FILE = "next_input.npz"
 MEASURED_DIR = "measured"
 
 
@@ -37,21 +45,70 @@ def _trial_file(state: Path, k: int) -> Path:
     return state / MEASURED_DIR / f"trial_{k:05d}.npz"
 
 
-def _check_state(state: Path, exp: Experiment) -> int:
-    """The number of trials already in ``state`` (0 for a new one); refuses a state made by another setup."""
-    if not (state / RUN_FILE).exists():
-        if state.exists() and any(state.iterdir()):
-            raise ConfigError(f"--state {state}: not empty and not a learn-step state (no {RUN_FILE})")
-        return 0
-    info = read_run_info(state)
+def _setup(exp: Experiment) -> dict:
     grid = exp.nominal.grid
-    now = {"learner": exp.keys["learner"], "learner_order": exp.learner.order, "n_joints": exp.nominal.n_joints,
-           "samples": grid.n_samples, "dt": grid.dt}
-    for key, value in now.items():
-        if info.get(key) != value:
-            raise ConfigError(f"--state {state} was made with {key} = {info.get(key)!r}, this call has {value!r}; "
+    return {"learner": exp.keys["learner"], "learner_order": exp.learner.order, "n_joints": exp.nominal.n_joints,
+            "samples": grid.n_samples, "dt": grid.dt}
+
+
+def _open_state(state: Path, exp: Experiment, data: Path | None, new: bool) -> tuple[int, np.ndarray] | None:
+    """The trials already in ``state`` and the input it issued last (shape (N, n)); None for a session
+    still to be made. Refuses a state made by another setup, a log on a state that does not exist
+    unless ``new``, and ``new`` on a state that exists."""
+    if not state.exists() or (state.is_dir() and not any(state.iterdir())):
+        if data is not None and not new:
+            raise ConfigError(f"--state {state} does not exist: a log continues the session of its state; give --new "
+                              "to start a session with this log as trial 1 (or correct the path)")
+        return None
+    if not (state / SESSION_FILE).is_file():
+        raise ConfigError(f"--state {state}: not empty and not a learn-step state (no {SESSION_FILE})")
+    saved = json.loads((state / SESSION_FILE).read_text())
+    for key, value in _setup(exp).items():
+        if saved.get(key) != value:
+            raise ConfigError(f"--state {state} was made with {key} = {saved.get(key)!r}, this call has {value!r}; "
                               "use a new state directory for a new setup")
-    return int(info["trials_completed"])
+    with np.load(state / ISSUED_FILE) as issued:
+        K, v = int(issued["trial"]) - 1, issued["v"]
+    if new:
+        raise ConfigError(f"--new: {state} already holds a session ({K} trials, the next input is for trial {K + 1}); "
+                          "drop --new to continue it, or give a new directory")
+    return K, v
+
+
+def _check_input(data: Path, trial: MeasuredTrial, issued: np.ndarray, k: int, dt: float, v_tol: float,
+                 previous: np.ndarray | None) -> None:
+    """Refuse a log whose v is not the input issued for trial ``k`` (shape (N, n)), sample by sample at the
+    log's own times (each at its nearest grid time), to ``v_tol`` of the issued peak (at least 1 N·m);
+    ``previous`` is the v of trial k − 1, to say when the log is that trial's again."""
+    if not v_tol >= 0:
+        raise ConfigError(f"measured.v_tol = {v_tol!r}: a fraction ≥ 0 of the issued input's peak")
+    idx = np.rint(trial.v_times / dt).astype(int)
+    inside = (idx >= 0) & (idx < issued.shape[0])
+    diff = np.abs(trial.v_logged[inside] - issued[idx[inside]])
+    tol = v_tol * max(1.0, float(np.abs(issued).max()))
+    if diff.size and diff.max() > tol:
+        i, j = np.unravel_index(np.argmax(diff), diff.shape)
+        again = previous is not None and np.abs(trial.v - previous).max() <= tol
+        hint = f"it is trial {k - 1}'s input: the log of trial {k - 1} again?" if again else f"is it the log of trial {k}?"
+        raise ConfigError(f"{data}: v differs from the input issued for trial {k} by {diff[i, j]:.3g} N·m at "
+                          f"t = {trial.v_times[inside][i]:g} s, joint {j + 1} (measured.v_tol allows {tol:.3g} N·m); "
+                          f"{hint}")
+
+
+def joint_names(exp: Experiment, measured: dict) -> list[str]:
+    """The config's joints by name, in its order: ``measured.joints``, else a URDF plant's joint names
+    (``plant.joints`` or all of the model's), else joint1 … jointn."""
+    n = exp.nominal.n_joints
+    plant = exp.config.plant if exp.config is not None else {}
+    names = measured.get("joints")
+    if names is None and plant.get("model") == "urdf":
+        from flexilc.plant.urdf import load_model  # Pinocchio: only for a URDF plant
+
+        names = plant.get("joints") or list(load_model(plant.get("robot"), plant.get("path")).names)[1:]
+    names = [f"joint{i}" for i in range(1, n + 1)] if names is None else [str(x) for x in names]
+    if len(names) != n or len(set(names)) != n:
+        raise ConfigError(f"measured.joints = {names}: {n} distinct names, one per joint of the config, in its order")
+    return names
 
 
 def _history(state: Path, exp: Experiment, K: int) -> History:
@@ -80,9 +137,20 @@ def write_input(path: Path, v: np.ndarray, t: np.ndarray) -> None:
         frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False, float_format="%.17g")
 
 
-def _write_record(out: Path, record: dict) -> None:
-    """The step's record beside ``out`` (``<out>.json``)."""
-    with atomic_path(out.with_suffix(".json")) as tmp:
+def record_path(out: Path) -> Path:
+    """The step's record beside ``out``: its name with the suffix ``.json`` (``v.json`` for ``v.parquet``)."""
+    return out.with_suffix(".json")
+
+
+def _write_outputs(out: Path, out_bag: Path | None, v: np.ndarray, t: np.ndarray, record: dict,
+                   joints: list[str] | None, topic: str) -> None:
+    """The next input to ``out`` (and ``out_bag``, a ROS 2 bag on ``topic``) and the step's record beside ``out``."""
+    write_input(out, v, t)
+    if out_bag is not None:
+        from flexilc.io.rosbag import write_input_bag  # imports rosbags: only for a bag
+
+        write_input_bag(out_bag, v, t, joints, topic)
+    with atomic_path(record_path(out)) as tmp:
         tmp.write_text(json.dumps(record, indent=2) + "\n")
 
 
@@ -92,26 +160,58 @@ def _save_arrays(path: Path, **arrays: np.ndarray) -> None:
         np.savez(f, **arrays)
 
 
-def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured_cfg: dict,
-               rerun: bool = True) -> dict:
+def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured: dict, rerun: bool = True,
+               new: bool = False, out_bag: Path | None = None) -> dict:
     """Add the measured trial ``data`` to ``state`` and write the next input to ``out``.
 
-    With no ``data`` on a new state, writes v_1 = 0 (trial 1 runs without learning input).
-    Returns the record also written beside ``out`` (``<out>.json``).
+    Parameters
+    ----------
+    exp : Experiment
+        The learner, the nominal loop and the grid.
+    state : Path
+        The session's state directory (module docstring); made by the first call.
+    data : Path or None
+        The log of the trial the state issued its last input for: a table (.parquet, .csv) or a ROS 2
+        bag directory. None on a new state: writes v_1 = 0 (trial 1 runs without learning input).
+    out : Path
+        The next input (.parquet or .csv); the step's record beside it (:func:`record_path`).
+    measured : dict
+        The ``measured.*`` config (derive, resample, jitter, v_tol, joints, topics).
+    rerun : bool
+        Write the state's ``run.rrd``.
+    new : bool
+        Start a session with ``data`` as trial 1 (its v is not checked: nothing was issued).
+    out_bag : Path, optional
+        Also write the next input as a ROS 2 bag (MCAP) on ``measured.topics.input``.
+
+    Returns
+    -------
+    dict
+        The record written beside ``out``.
     """
     state, out = Path(state), Path(out)
     loop, learner = exp.nominal, exp.learner
     grid, n = loop.grid, loop.n_joints
-    K = _check_state(state, exp)
+    opened = _open_state(state, exp, data, new)
+    K, issued = opened if opened is not None else (0, None)
+    bag = out_bag is not None or (data is not None and Path(data).is_dir())
+    joints = joint_names(exp, measured) if bag else None  # names only a bag needs (a URDF's: loads the model)
+    topic = measured["topics"]["input"]
     if data is None:
         if K:
             raise ConfigError(f"--data is required: {state} holds {K} trials, the next step needs the log of trial {K + 1}")
-        write_input(out, np.zeros((grid.n_samples, n)), grid.t)
-        record = {"next_trial": 1, "measured_trial": None, "learner": exp.keys["learner"], "out": str(out)}
-        _write_record(out, record)
+        v_1 = np.zeros((grid.n_samples, n))
+        record = {"next_trial": 1, "measured_trial": None, "learner": exp.keys["learner"], "out": str(out),
+                  "state": str(state), "created": opened is None}
+        _write_outputs(out, out_bag, v_1, grid.t, record, joints, topic)
+        _begin(state, exp, opened)
+        _save_arrays(state / ISSUED_FILE, v=v_1, trial=np.int64(1))
         return record
-    trial: MeasuredTrial = read_measured(data, grid, n, loop.q_bound, measured_cfg["derive"], measured_cfg["resample"])
+    trial: MeasuredTrial = read_log(data, grid, n, loop.q_bound, measured, joints)
     k = K + 1
+    if issued is not None:
+        previous = np.load(_trial_file(state, K))["v"] if K else None
+        _check_input(data, trial, issued, k, grid.dt, measured["v_tol"], previous)
     ref = loop.reference.sample(grid.t)
     e = measured_errors(ref, trial.q, trial.dq, trial.ddq)
     past_v, past_e = [trial.v], [e]
@@ -124,10 +224,10 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
     if not np.all(np.isfinite(v_next)):
         raise ConfigError(f"the learner's next input is not finite after trial {k}; nothing written")
 
+    _begin(state, exp, opened)
     (state / MEASURED_DIR).mkdir(parents=True, exist_ok=True)
     _save_arrays(_trial_file(state, k), q=trial.q, dq=trial.dq, ddq=trial.ddq, v=trial.v, u=trial.u)
     _save_arrays(state / STATE_FILE, v=np.stack(past_v), e=np.stack(past_e))
-    write_input(out, v_next, grid.t)
     history = _history(state, exp, k)
     hydra_dir = state / ".hydra"
     hydra_dir.mkdir(exist_ok=True)
@@ -137,6 +237,16 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
     exp.save(history, state, rerun=rerun, source="measured", data=str(data), derived=list(trial.derived),
              n_joints=n, samples=grid.n_samples, dt=grid.dt, last_input=str(out))
     record = {"measured_trial": k, "next_trial": k + 1, "learner": exp.keys["learner"], "data": str(data),
-              "derived": list(trial.derived), "out": str(out), "state": str(state), "summary": summary}
-    _write_record(out, record)
+              "derived": list(trial.derived), "out": str(out), "state": str(state), "created": opened is None,
+              "summary": summary}
+    _write_outputs(out, out_bag, v_next, grid.t, record, joints, topic)
+    _save_arrays(state / ISSUED_FILE, v=v_next, trial=np.int64(k + 1))  # last: the step is done
     return record
+
+
+def _begin(state: Path, exp: Experiment, opened) -> None:
+    """Make the state directory and its ``session.json`` for a new session (``opened`` None)."""
+    if opened is None:
+        state.mkdir(parents=True, exist_ok=True)
+        with atomic_path(state / SESSION_FILE) as tmp:
+            tmp.write_text(json.dumps(_setup(exp), indent=2) + "\n")

@@ -150,13 +150,20 @@ def reproduce_cmd(out: Path = typer.Option(None, help="Output dir (default: outp
 
 
 @app.command("learn-step")
-def learn_step_cmd(data: Path = typer.Option(None, help="The measured log of the last trial (.parquet or .csv); "
-                                             "omit on a new state to get v_1 = 0."),
-                   state: Path = typer.Option(..., help="The learner's state directory (a run directory; created)."),
-                   out: Path = typer.Option(..., help="Where to write the next input v (.parquet or .csv)."),
+def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial the state issued its last input for: "
+                                             ".parquet, .csv or a ROS 2 bag directory; omit on a new state to get v_1 = 0."),
+                   state: Path = typer.Option(..., help="The session's state directory (the first call makes it)."),
+                   out: Path = typer.Option(..., help="Where to write the next input v (.parquet or .csv); its record "
+                                            "beside it, the same name with .json."),
+                   new: bool = typer.Option(False, "--new", help="Start a session with --data as trial 1 (the state "
+                                            "must not exist yet)."),
+                   out_bag: Path = typer.Option(None, help="Also write the next input as a ROS 2 bag (MCAP) directory, "
+                                                "on measured.topics.input."),
                    overrides: list[str] = typer.Argument(None, help="Config overrides: learner, reference, sim.dt, ...")) -> None:
     """One learning step for a real arm: read the measured trial, write the next learning input."""
-    from flexilc.apps.learn_step import learn_step
+    from omegaconf import OmegaConf
+
+    from flexilc.apps.learn_step import learn_step, record_path
     from flexilc.experiment.experiment import Experiment
     try:
         exp = Experiment.from_overrides(*(overrides or []))
@@ -164,15 +171,17 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The measured log of the
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
     cfg = exp.config
-    record = learn_step(exp, state, data, out, {"derive": dict(cfg.measured.derive), "resample": cfg.measured.resample},
-                        rerun=cfg.output.rerun)
+    record = learn_step(exp, state, data, out, OmegaConf.to_container(cfg.measured, resolve=True), rerun=cfg.output.rerun,
+                        new=new, out_bag=out_bag)
+    made = f"new state {state} (made)" if record["created"] else f"state {state}"
+    bag = f" and {out_bag}" if out_bag is not None else ""
     if record["measured_trial"] is None:
-        print(f"flexilc: new state {state}: trial 1 input (v = 0) -> {out}")
+        print(f"flexilc: {made}: trial 1 input (v = 0) -> {out}{bag}, record {record_path(out)}")
     else:
         m = ", ".join(f"{x:.4g}" for x in record["summary"]["max_abs_e_q"])
         derived = f" (derived from q: {', '.join(record['derived'])})" if record["derived"] else ""
-        print(f"flexilc: trial {record['measured_trial']} measured, max|e_q| = [{m}] rad{derived}; "
-              f"trial {record['next_trial']} input -> {out}")
+        print(f"flexilc: {made}: trial {record['measured_trial']} measured, max|e_q| = [{m}] rad{derived}; "
+              f"trial {record['next_trial']} input -> {out}{bag}, record {record_path(out)}")
 
 
 @app.command()

@@ -65,10 +65,26 @@ class DeriveConfig:
 
 
 @dataclass
+class TopicsConfig:
+    """The topics of a ROS 2 bag (flexilc/io/rosbag.py): both ``sensor_msgs/msg/JointState``; ``states`` gives q
+    (position), dq (velocity) and u (effort) where present, ``input`` the applied learning input v as its effort."""
+    states: str = "/joint_states"
+    input: str = "/flexilc/v"
+
+
+@dataclass
 class MeasuredConfig:
-    """How ``flexilc learn-step`` reads a measured trial (see flexilc/io/measured.py)."""
+    """How ``flexilc learn-step`` reads a measured trial (see flexilc/io/measured.py, flexilc/io/rosbag.py).
+
+    ``jitter`` is the fraction of ``sim.dt`` a sample's time stamp may lie off its grid time; ``v_tol`` the
+    largest difference, relative to the issued input's peak (at least 1 N·m), between a log's ``v`` and the
+    input the state issued; ``joints`` the config's joints by name, in its order (None: the plant's names)."""
     derive: DeriveConfig = field(default_factory=DeriveConfig)
     resample: bool = False
+    jitter: float = 0.1
+    v_tol: float = 1e-6
+    joints: list[str] | None = None
+    topics: TopicsConfig = field(default_factory=TopicsConfig)
 
 
 @dataclass

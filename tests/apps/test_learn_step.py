@@ -1,5 +1,7 @@
 """`flexilc learn-step`: flexilc's own simulator plays the real arm, driven from outside through files."""
 
+import sys
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -151,7 +153,7 @@ def test_bad_measured_files_give_exit_2_and_one_line(capsys, tmp_path):
     cases = _bad_files(tmp_path)
     assert len(cases) == len(EXPECTED) >= 10
     for name, path in cases.items():
-        code, err = cli(capsys, "learn-step", "--data", path, "--state", tmp_path / f"st_{name}",
+        code, err = cli(capsys, "learn-step", "--new", "--data", path, "--state", tmp_path / f"st_{name}",
                         "--out", tmp_path / "v.parquet", "learner=first_order")
         lines = err.strip().splitlines()
         assert code == 2 and len(lines) == 1, (name, code, err)
@@ -163,7 +165,8 @@ def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
     coarse = log_frame(t[::2], q[::2], v[::2])
     path = tmp_path / "coarse.parquet"
     coarse.to_parquet(path)
-    args = ["learn-step", "--data", path, "--out", tmp_path / "v.parquet", "learner=first_order", "output.rerun=false"]
+    args = ["learn-step", "--new", "--data", path, "--out", tmp_path / "v.parquet", "learner=first_order",
+            "output.rerun=false"]
     code, err = cli(capsys, *args, "--state", tmp_path / "a")
     assert code == 2 and "measured.resample=true" in err
     code, err = cli(capsys, *args, "--state", tmp_path / "b", "measured.resample=true")
@@ -176,7 +179,86 @@ def test_a_state_is_refused_by_another_learner(capsys, tmp_path):
     path = tmp_path / "trial.parquet"
     log_frame(t, q, v).to_parquet(path)
     common = ["learn-step", "--data", path, "--state", tmp_path / "st", "--out", tmp_path / "v.parquet"]
-    assert cli(capsys, *common, "learner=first_order")[0] == 0
+    assert cli(capsys, *common, "--new", "learner=first_order")[0] == 0
     assert (tmp_path / "st" / "run.rrd").exists(), "the state is a run directory with its Rerun recording"
     code, err = cli(capsys, *common, "learner=third_order")
     assert code == 2 and "learner = 'first_order'" in err
+
+
+SAFE = ["learner=pd_q_first", "sim.T=1.0", "output.rerun=false"]
+
+
+def _session_at_trial_2(capsys, tmp_path):
+    """A session that measured trial 1 and issued v_2; the log of trial 1 and v_2 (shape (N, n))."""
+    exp = Experiment.from_overrides(*SAFE)
+    loop = exp.loop
+    state, out = tmp_path / "state", tmp_path / "v.parquet"
+    code, err = cli(capsys, "learn-step", "--state", state, "--out", out, *SAFE)
+    assert code == 0, err
+    res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+    log_1 = tmp_path / "trial_1.parquet"
+    log_frame(loop.grid.t, res.x[:, :2], np.zeros((loop.grid.n_samples, 2))).to_parquet(log_1)
+    code, err = cli(capsys, "learn-step", "--data", log_1, "--state", state, "--out", out, *SAFE)
+    assert code == 0, err
+    v_2 = pd.read_parquet(out).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
+    return loop, state, out, log_1, v_2
+
+
+def test_the_first_call_makes_the_state_and_says_so(capsys, tmp_path):
+    from flexilc.cli.app import main
+
+    state, out = tmp_path / "new" / "state", tmp_path / "v.parquet"
+    argv, sys.argv = sys.argv, ["flexilc", "learn-step", "--state", str(state), "--out", str(out), *SAFE]
+    try:
+        with pytest.raises(SystemExit) as exited:  # typer's standalone mode exits 0
+            main()
+    finally:
+        sys.argv = argv
+    said = capsys.readouterr().out
+    assert exited.value.code in (0, None)
+    assert f"new state {state} (made)" in said and f"record {tmp_path / 'v.json'}" in said, said
+    assert (state / "session.json").is_file() and (state / "next_input.npz").is_file()
+    with np.load(state / "next_input.npz") as issued:
+        assert int(issued["trial"]) == 1 and not issued["v"].any()
+    record = pd.read_json(tmp_path / "v.json", typ="series")  # the side file: --out's name with .json
+    assert record["next_trial"] == 1 and record["created"]
+
+
+def test_data_on_a_state_that_does_not_exist_is_refused_without_new(capsys, tmp_path):
+    t, q, v = good_log()
+    log = tmp_path / "trial.parquet"
+    log_frame(t, q, v).to_parquet(log)
+    args = ["learn-step", "--data", log, "--state", tmp_path / "misspelt", "--out", tmp_path / "v.parquet",
+            "learner=first_order", "output.rerun=false"]
+    code, err = cli(capsys, *args)
+    assert code == 2 and "does not exist" in err and "--new" in err and len(err.strip().splitlines()) == 1, err
+    assert not (tmp_path / "misspelt").exists() and not (tmp_path / "v.parquet").exists()
+    code, err = cli(capsys, *args, "--new")
+    assert code == 0, err
+    assert (tmp_path / "misspelt" / "measured" / "trial_00001.npz").is_file()
+    code, err = cli(capsys, *args, "--new")  # --new on a session that exists: refused, the session kept
+    assert code == 2 and "already holds a session (1 trials" in err, err
+
+
+def test_the_same_log_twice_is_refused(capsys, tmp_path):
+    _, state, out, log_1, _ = _session_at_trial_2(capsys, tmp_path)
+    code, err = cli(capsys, "learn-step", "--data", log_1, "--state", state, "--out", out, *SAFE)
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert "v differs from the input issued for trial 2" in err and "the log of trial 1 again?" in err, err
+    with np.load(state / "next_input.npz") as issued:
+        assert int(issued["trial"]) == 2, "a refused log leaves the state as it was"
+
+
+def test_a_log_whose_v_is_not_the_issued_input_is_refused_and_one_within_v_tol_is_accepted(capsys, tmp_path):
+    loop, state, out, _, v_2 = _session_at_trial_2(capsys, tmp_path)
+    t = loop.grid.t
+    res = loop.simulate(loop.initial_state(), v_2)
+    other = v_2.copy()
+    other[600, 1] += 0.01  # one sample of joint 2, 0.01 N·m off
+    log = tmp_path / "trial_2.parquet"
+    log_frame(t, res.x[:, :2], other).to_parquet(log)
+    code, err = cli(capsys, "learn-step", "--data", log, "--state", state, "--out", out, *SAFE)
+    assert code == 2 and "by 0.01 N·m at t = 0.6 s, joint 2" in err and "is it the log of trial 2?" in err, err
+    log_frame(t, res.x[:, :2], v_2.astype(np.float32).astype(float)).to_parquet(log)  # v logged in float32: 7 digits
+    code, err = cli(capsys, "learn-step", "--data", log, "--state", state, "--out", out, *SAFE)
+    assert code == 0, err

@@ -97,8 +97,8 @@ def test_learn_step_on_a_damaged_measured_trial_is_one_line_naming_file_and_colu
         frame.to_csv(data, index=False)
         want = {"wrong_type": "column 'q', row 7: '12 deg', not a finite number"}.get(how) or expected(
             how, "q", "joint", label="column")
-    code, err = cli(capsys, "learn-step", "--data", data, "--state", tmp_path / "state", "--out", tmp_path / "v.csv",
-                    "learner=first_order", "output.rerun=false")
+    code, err = cli(capsys, "learn-step", "--new", "--data", data, "--state", tmp_path / "state", "--out",
+                    tmp_path / "v.csv", "learner=first_order", "output.rerun=false")
     line = one_line(err)
     assert code == 2 and f"{data}: {want}" in line, line
     assert not (tmp_path / "v.csv").exists()
