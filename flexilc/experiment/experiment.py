@@ -15,7 +15,7 @@ It can also be built from Python objects (``Experiment(nominal=..., loop=..., le
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from flexilc.experiment.record import RUN_FILE, RunRecord
@@ -89,7 +89,7 @@ class Experiment:
                      f"{self.trials} trials of {N} samples × {n} joints held in memory", "lower trials or use run_to()")
         history = run_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, on_trial=on_trial,
                              should_stop=should_stop)
-        history.keys = dict(self.keys)
+        history.keys, history.u_max = dict(self.keys), self.loop.u_max
         return history
 
     def analyze(self, trials: int | None = None, on_step: Callable[[int, int, str], None] | None = None):
@@ -118,7 +118,7 @@ class Experiment:
         keeps: ``all``, ``last`` or ``summary`` for none), ``summary.parquet``, ``run.rrd`` (if ``rerun``),
         any other sink of the config's ``output.sinks`` (:mod:`flexilc.experiment.sinks`) and ``run.json``
         (the run keys, the history's outcome and ``info``); returns the file names."""
-        empty = History.empty(history.t, history.reference, self.keys)
+        empty = History.empty(history.t, history.reference, self.keys, u_max=self.loop.u_max)
         return self._write(RunRecord(out_dir), empty, history.trials(), history.outcome, rerun, histories, info,
                            planned=max(self.trials, history.n_trials))
 
@@ -127,7 +127,9 @@ class Experiment:
                record: RunRecord | None = None, **info) -> Outcome:
         """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
         grow with ``trials`` (the command line's path); returns how the run ended. ``record`` is
-        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first)."""
+        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first). Each trial's
+        saturated fraction counts against the true loop's torque limits (:attr:`History.u_max
+        <flexilc.run.history.History.u_max>`)."""
         reference = sample_reference(self.loop)
         outcome = Outcome()
         trials = iterate_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, outcome, should_stop,
@@ -138,7 +140,7 @@ class Experiment:
                 yield trial
                 if on_trial is not None:
                     on_trial(trial.first_trial)
-        empty = History.empty(self.loop.grid.t, reference, self.keys)
+        empty = History.empty(self.loop.grid.t, reference, self.keys, u_max=self.loop.u_max)
         self._write(record or RunRecord(out_dir), empty, counted(), outcome, rerun, histories, info, planned=self.trials)
         return outcome
 
@@ -155,6 +157,7 @@ class Experiment:
         completed, last, files, added = 0, None, [], {}
         try:
             for trial in trials:
+                trial = trial if trial.u_max is not None else replace(trial, u_max=empty.u_max)
                 for sink in sinks:
                     sink.add(trial)
                 completed, last = completed + 1, trial

@@ -2,11 +2,15 @@
 
 ``errors.parquet``: one row per (trial, k, joint), columns ``trial`` (1-based), ``k``,
 ``t`` (s), ``joint`` (1-based), ``e_q`` (rad), ``e_dq`` (rad/s), ``e_ddq`` (rad/s²),
-``v`` (N·m, the learning input) and the run keys ``learner``, ``scenario``, ``seed``
-(dictionary-encoded).
+``v`` (N·m, the learning input), ``u`` (N·m, the commanded motor torque, before the drive's
+clip at ±u_max; the applied torque is its clip) and the run keys ``learner``, ``scenario``,
+``seed`` (dictionary-encoded).
 
 ``summary.parquet``: one row per (trial, joint) with ``max_abs_*`` and ``rms_*`` of each
-error signal and the run keys.
+error signal, ``max_abs_u`` (N·m, the peak commanded |u|), ``u_max`` (N·m, the drive's limit,
+``inf`` for none) and ``sat_frac`` (the fraction of the trial's samples with |u| > u_max), and
+the run keys. Runs saved before ``u`` and the torque columns existed lack them; the readers
+accept that (:attr:`flexilc.io.schema.FileKind.added`).
 
 How much of the histories a run keeps is its output level (``output.histories``, :data:`HISTORIES`):
 ``all`` writes every trial to errors.parquet, ``last`` only the last trial, ``summary`` no
@@ -64,13 +68,17 @@ def errors_table(history: History, keys: dict) -> pa.Table:
 
 
 def summary_columns(history: History) -> dict[str, np.ndarray]:
-    """The summary's numeric columns: per (trial, joint) maxima and RMS of each error signal."""
+    """The summary's numeric columns: per (trial, joint) maxima and RMS of each error signal, the peak
+    commanded |u| (N·m), the drive's limit u_max (N·m, ``inf``: none) and the saturated fraction."""
     n = history.n_joints
     trial, joint = np.meshgrid(history.trial_numbers, np.arange(1, n + 1), indexing="ij")
     columns = {"trial": trial.ravel().astype(np.int32), "joint": joint.ravel().astype(np.int8)}
     for i, name in enumerate(SIGNALS):  # the history's own maxima and RMS, computed once per trial
         columns[f"max_abs_{name}"] = history.max_abs_all[:, i].ravel()
         columns[f"rms_{name}"] = history.rms_all[:, i].ravel()
+    columns["max_abs_u"] = history.max_abs_u.ravel()
+    columns["u_max"] = np.broadcast_to(history.limits, (history.n_trials, n)).ravel()
+    columns["sat_frac"] = history.sat_frac.ravel()
     return columns
 
 

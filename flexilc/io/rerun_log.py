@@ -9,6 +9,9 @@ Layout
     colour map (viridis, trial 1 dark blue to the last trial yellow).
 ``reference/q_d/joint_<j>``
     The desired link angle q_d (rad) on ``time``, logged once (it is the same in every trial).
+``limits/u_max/joint_<j>/{upper,lower}``
+    The drive's torque limits ±u_max (N·m) of a joint that has one, as lines over the trial on
+    ``time``, logged once and shown with u (the commanded torque, which the drive clips to them).
 ``run``
     A static markdown line naming the run: learner, scenario, seed and the run directory (in a
     sweep, the job number and its overrides); every tab shows it above its views, so the
@@ -20,8 +23,9 @@ Layout
     curves above them. Static data shows whatever timeline is active, so the metrics are visible
     the moment the recording opens on ``time`` (Rerun 0.41 has one active timeline for all views
     and no per-view timeline; a scalar series on ``trial`` would be empty there).
-``metrics/{max_abs_e_q,rms_e_q}/joint_<j>``
-    The same metrics as scalar series on the ``trial`` sequence timeline.
+``metrics/{max_abs_e_q,rms_e_q,max_abs_u,sat_frac}/joint_<j>``
+    The same metrics, the peak commanded |u| (N·m) and the fraction of samples with |u| > u_max,
+    as scalar series on the ``trial`` sequence timeline.
 ``at_trial/e_q/joint_<j>``
     e_q(t) of trial k as a bar chart at ``trial = k``: on the ``trial`` timeline this view
     follows the cursor, so a reviewer steps through the trials one at a time.
@@ -62,6 +66,8 @@ TABS = ("errors", "inputs", "tracking", "rates", "step")
 RUN_LABEL = "run"  # entity of the markdown line naming the run
 RUN_LABEL_SHARE = 16  # height of each row of a tab against the line naming the run (1)
 DIGITS_BAR_WIDTH = 0.8  # width of a per-trial bar, trials
+DIGITS_METRICS = ("max_abs_e_q", "rms_e_q")  # per-trial metrics also shown as digits-of-accuracy bars
+TORQUE_METRICS = ("max_abs_u", "sat_frac")  # per-trial metrics of the commanded torque, on the trial timeline only
 
 
 def trial_label(trial: int, n_trials: int) -> str:
@@ -150,7 +156,9 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0], sources: bool = 
                                               origin=f"/per_trial/digits_{metric}/joint_{j}", plot_legend=no_legend)
                              for metric, label in (("max_abs_e_q", f"max|e_q{j}|"), ("rms_e_q", f"RMS e_q{j}"))]),
             row_shares=[3, 2]) for j in joints]))
-    inputs = named(TABS[1], rrb.Horizontal(*per_joint("v", "v", "N·m")), rrb.Horizontal(*per_joint("u", "u", "N·m")))
+    inputs = named(TABS[1], rrb.Horizontal(*per_joint("v", "v", "N·m")), rrb.Horizontal(
+        *[_series_view(f"u{j} of every trial, commanded, and ±u_max{j} (red) (N·m)", f"/trials/u/joint_{j}", legend,
+                       [f"/limits/u_max/joint_{j}/{side}" for side in ("upper", "lower")]) for j in joints]))
     tracking = named(TABS[2], rrb.Horizontal(
         *[_series_view(f"q{j} of every trial and q_d{j} (red) (rad)", f"/trials/q/joint_{j}", legend,
                        [f"/reference/q_d/joint_{j}"]) for j in joints]))
@@ -161,7 +169,9 @@ def blueprint(n_joints: int, n_trials: int, tab: str = TABS[0], sources: bool = 
         rrb.Horizontal(*[rrb.BarChartView(name=f"e_q{j} of the trial at the cursor (rad)",
                                           origin=f"/at_trial/e_q/joint_{j}", plot_legend=no_legend) for j in joints]),
         rrb.Horizontal(rrb.TimeSeriesView(name="max|e_q| per trial (rad)", origin="/metrics/max_abs_e_q"),
-                       rrb.TimeSeriesView(name="RMS e_q per trial (rad)", origin="/metrics/rms_e_q")),
+                       rrb.TimeSeriesView(name="RMS e_q per trial (rad)", origin="/metrics/rms_e_q"),
+                       rrb.TimeSeriesView(name="peak commanded |u| per trial (N·m)", origin="/metrics/max_abs_u"),
+                       rrb.TimeSeriesView(name="saturated fraction |u| > u_max per trial", origin="/metrics/sat_frac")),
     )
     return rrb.Blueprint(
         rrb.Tabs(errors, inputs, tracking, rates, step, active_tab=TABS.index(tab)),
@@ -212,8 +222,8 @@ class RecordingWriter:
         Run keys ``learner``, ``scenario``, ``seed``; they and the directory name make the
         recording's name shown in the viewer.
     empty : History
-        The run's grid ``t`` (N,), s, and ``reference`` (3, N, n), q_d, dq_d, ddq_d (q_d is logged
-        once): a History with no trial (only these two are read).
+        The run's grid ``t`` (N,), s, ``reference`` (3, N, n), q_d, dq_d, ddq_d (q_d is logged
+        once), and torque limits ``limits`` (n,), N·m (logged once where finite): a History with no trial.
     planned : int
         Trials planned (trial paths are padded and coloured for this many). Up to
         :data:`FOOTER_MAX_TRIALS` the file gets Rerun's footer (a chunk index for fast random
@@ -238,11 +248,18 @@ class RecordingWriter:
         self.colors = trial_colors(planned)
         self.time = rr.TimeColumn("time", duration=t)
         self.bar_width = np.full(t.shape, t[1] - t[0] if t.size > 1 else 1.0, dtype=np.float32)
-        self.metrics: dict[str, list[np.ndarray]] = {"max_abs_e_q": [], "rms_e_q": []}
+        self.metrics: dict[str, list[np.ndarray]] = {name: [] for name in (*DIGITS_METRICS, *TORQUE_METRICS)}
+        ends = rr.TimeColumn("time", duration=t[[0, -1]])
         for j in range(self.n):
             ent = f"reference/q_d/joint_{j + 1}"
             self.rec.log(ent, rr.SeriesLines(names=f"q_d · joint {j + 1}", colors=REFERENCE_COLOR, widths=2.0), static=True)
             self.rec.send_columns(ent, indexes=[self.time], columns=rr.Scalars.columns(scalars=reference[0, :, j]))
+            limit = empty.limits[j]
+            for side, sign in (("upper", 1.0), ("lower", -1.0)) if np.isfinite(limit) else ():
+                ent = f"limits/u_max/joint_{j + 1}/{side}"
+                self.rec.log(ent, rr.SeriesLines(names=f"{'+' if sign > 0 else '−'}u_max · joint {j + 1}",
+                                                 colors=REFERENCE_COLOR, widths=2.0), static=True)
+                self.rec.send_columns(ent, indexes=[ends], columns=rr.Scalars.columns(scalars=np.full(2, sign * limit)))
 
     def add(self, trial: History) -> None:
         """Log one finished trial (a one-trial History)."""
@@ -261,6 +278,8 @@ class RecordingWriter:
                          rr.BarChart(series["e_q"][0, :, j], abscissa=self.t, widths=self.bar_width, color=color))
         self.metrics["max_abs_e_q"].append(trial.max_abs("e_q")[0])
         self.metrics["rms_e_q"].append(trial.rms("e_q")[0])
+        self.metrics["max_abs_u"].append(trial.max_abs_u[0])
+        self.metrics["sat_frac"].append(trial.sat_frac[0])
         self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
         self.file.check()
 
@@ -277,7 +296,8 @@ class RecordingWriter:
                 self.rec.log(ent, rr.SeriesLines(names=f"joint {j + 1}", colors=JOINT_COLORS[j % len(JOINT_COLORS)]),
                              static=True)
                 self.rec.send_columns(ent, indexes=[trial], columns=rr.Scalars.columns(scalars=values[:, j]))
-                for k, value in zip(trials, accuracy_digits(values[:, j]), strict=True):
+                digits = zip(trials, accuracy_digits(values[:, j]), strict=True) if name in DIGITS_METRICS else ()
+                for k, value in digits:
                     self.rec.log(f"per_trial/digits_{name}/joint_{j + 1}/{trial_label(k, self.n_trials)}",
                                  rr.BarChart([value], abscissa=[k], widths=[DIGITS_BAR_WIDTH],
                                              color=self.colors[min(k, self.n_trials) - 1]), static=True)

@@ -58,12 +58,16 @@ class FileKind:
         The columns among them that say which run (or job) a row belongs to.
     optional : pyarrow.Schema
         Columns a reader uses when present (a measured trial's ``dq``); checked only then.
+    added : tuple of str
+        Columns of ``schema`` that files written before them lack (the commanded torque ``u`` of
+        errors.parquet): the writer writes them, a reader checks them only when present.
     """
 
     what: str
     schema: pa.Schema
     keys: tuple[str, ...] = ()
     optional: pa.Schema = pa.schema([])
+    added: tuple[str, ...] = ()
 
 
 class DamagedFileError(ConfigError):
@@ -84,15 +88,19 @@ ERRORS = FileKind(
     pa.schema([column("trial", pa.int32()), column("k", pa.int32()), column("t", pa.float64(), "s"),
                column("joint", pa.int8()),
                *(column(s, pa.float64(), SIGNAL_UNITS[s]) for s in SIGNALS),
-               column("v", pa.float64(), "N·m"), *RUN_KEYS]),
-    keys=tuple(f.name for f in RUN_KEYS))
+               column("v", pa.float64(), "N·m"), column("u", pa.float64(), "N·m"), *RUN_KEYS]),
+    keys=tuple(f.name for f in RUN_KEYS), added=("u",))
+
+#: The summary's torque columns (:mod:`flexilc.io.parquet`): the peak commanded |u|, the limit, the saturated fraction.
+TORQUE_COLUMNS = ("max_abs_u", "u_max", "sat_frac")
 
 SUMMARY = FileKind(
     "a run's summary",
     pa.schema([column("trial", pa.int32()), column("joint", pa.int8()),
                *(column(f"{stat}_{s}", pa.float64(), SIGNAL_UNITS[s]) for s in SIGNALS for stat in ("max_abs", "rms")),
-               *RUN_KEYS]),
-    keys=ERRORS.keys)
+               column("max_abs_u", pa.float64(), "N·m"), column("u_max", pa.float64(), "N·m"),
+               column("sat_frac", pa.float64(), "1"), *RUN_KEYS]),
+    keys=ERRORS.keys, added=TORQUE_COLUMNS)
 
 #: The columns a collected sweep adds to each row of a job (flexilc.apps.collect), before the swept ones.
 JOB_COLUMNS = (column("job", pa.int64()), column("status", pa.string()), column("reason", pa.string()))
@@ -111,7 +119,8 @@ def collected(kind: FileKind) -> FileKind:
     """A run file as ``flexilc collect`` merges it: run keys as plain text, then the job's columns."""
     fields = [column(f.name, f.type.value_type, unit_of(f)) if pa.types.is_dictionary(f.type) else f
               for f in kind.schema]
-    return FileKind(f"{kind.what} in a collected sweep", pa.schema([*fields, *JOB_COLUMNS]), keys=JOBS.keys)
+    return FileKind(f"{kind.what} in a collected sweep", pa.schema([*fields, *JOB_COLUMNS]), keys=JOBS.keys,
+                    added=kind.added)
 
 
 COLLECTED_SUMMARY = collected(SUMMARY)
@@ -159,7 +168,8 @@ def check_columns(path: Path, kind: FileKind, found: pa.Schema | Iterable[str]) 
     types = dict(zip(found.names, found.types, strict=True)) if isinstance(found, pa.Schema) else {}
     names = list(found.names) if isinstance(found, pa.Schema) else [str(c) for c in found]
     known = kind.schema.names + kind.optional.names
-    for field in [*kind.schema, *(f for f in kind.optional if f.name in names)]:
+    for field in [*(f for f in kind.schema if f.name not in kind.added or f.name in names),
+                  *(f for f in kind.optional if f.name in names)]:
         unit = f" ({unit_of(field)})" if unit_of(field) else ""
         what = f"{'run key' if field.name in kind.keys else 'column'} {field.name!r}"
         if field.name not in names:

@@ -1,13 +1,16 @@
 """The paper's comparison figures from saved runs: e_q(t) for selected trials (Figs 3–8),
-and error against trial number for both orders on one axis."""
+and error against trial number for both orders on one axis; and the motor torque per trial against
+the drives' limits (peak commanded |u| and the saturated fraction)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+import numpy as np
 
 from flexilc.experiment.saved import SavedRun
+from flexilc.io.schema import TORQUE_COLUMNS
 from flexilc.plots.common import STYLE, log_y, save, trial_axis
 
 
@@ -62,9 +65,44 @@ def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[s
         return save(fig, out_dir, stem)
 
 
+def limited(run: SavedRun) -> bool:
+    """Whether the run's drives had a torque limit: its summary has the torque columns (runs saved before
+    them have none) and a finite u_max."""
+    return all(c in run.summary for c in TORQUE_COLUMNS) and bool(np.isfinite(run.summary.u_max).any())
+
+
+def torque_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
+    """Columns: joints. Top: the peak commanded |u| of each trial (N·m) against the drive's limit u_max
+    (dashed, where a joint has one); bottom: the fraction of each trial's samples where |u| > u_max (%)."""
+    n_joints = int(runs[0].summary.joint.max())
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(2, n_joints, figsize=(4.2 * n_joints, 5.0), sharex=True, squeeze=False,
+                                 layout="constrained")
+        for i, run in enumerate(runs):
+            s = run.summary
+            for j in range(n_joints):
+                sj = s[s.joint == j + 1].sort_values("trial")
+                axes[0, j].plot(sj.trial, sj.max_abs_u, color=f"C{i}", marker="o", ms=2.5, label=run.learner)
+                axes[1, j].plot(sj.trial, 100 * sj.sat_frac, color=f"C{i}", marker="o", ms=2.5)
+                limit = float(sj.u_max.iloc[0])
+                if np.isfinite(limit):
+                    axes[0, j].axhline(limit, color=f"C{i}", ls="--", lw=1, label=f"u_max = {limit:g} N·m")
+        for j in range(n_joints):
+            axes[0, j].set_title(f"joint {j + 1}")
+            axes[0, j].set_ylabel(f"peak commanded |u{j + 1}| (N·m)")
+            axes[1, j].set_ylabel(f"samples with |u{j + 1}| > u_max (%)")
+            axes[0, j].set_ylim(bottom=0)
+            axes[1, j].set_ylim(bottom=0)
+            trial_axis(axes[1, j])
+        axes[0, -1].legend(loc="best")
+        fig.suptitle(f"motor torque against the drives' limits — scenario {runs[0].scenario}")
+        return save(fig, out_dir, stem)
+
+
 def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path) -> list[str]:
     """Per scenario and family (learners compared on one figure): both figures, named
-    ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``. A learner in no family,
+    ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``, and the torque figure
+    ``torque_<scenario>_<family>`` of the runs whose drives had a torque limit. A learner in no family,
     or the only one of its family among ``runs`` (a single run), gets figures named after it
     (``errors_nominal_first_order``). Returns the written file names."""
     files = []
@@ -83,6 +121,9 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
             if with_errors:
                 files += error_time_figure(with_errors, trials, out_dir, f"errors_{scenario}_{name}")
             files += convergence_figure(group, out_dir, f"convergence_{scenario}_{name}")
+            with_torque = [run for run in group if limited(run)]
+            if with_torque:
+                files += torque_figure(with_torque, out_dir, f"torque_{scenario}_{name}")
         shown = [group for group in groups.values() if group]
         if len(shown) > 1:  # every learner of the scenario on one log axis
             files += convergence_figure([run for group in shown for run in group], out_dir, f"convergence_{scenario}_all")

@@ -25,7 +25,7 @@ class History:
     ddq : ndarray, shape (K, N, n)
         Link accelerations, rad/s².
     u : ndarray, shape (K, N, n)
-        Motor torques, N·m.
+        Commanded motor torques (before the drives' clip), N·m.
     v : ndarray, shape (K, N, n)
         Learning inputs, N·m.
     errors : ndarray, shape (K, 3, N, n)
@@ -40,6 +40,9 @@ class History:
     first_trial : int
         Number of the first kept trial (1 for a whole run; k for the one-trial histories that
         :func:`flexilc.run.driver.iterate_trials` yields).
+    u_max : ndarray, shape (n,), optional
+        The drives' torque limits, N·m (``inf`` where none; None: no limit), which :attr:`sat_frac` counts
+        against (:attr:`flexilc.sim.trial.ClosedLoop.u_max`; the Experiment sets it, as it sets ``keys``).
     """
 
     t: np.ndarray
@@ -52,6 +55,7 @@ class History:
     outcome: Outcome = field(default_factory=Outcome)
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     first_trial: int = 1
+    u_max: np.ndarray | None = None
 
     @property
     def status(self) -> str:
@@ -84,12 +88,13 @@ class History:
 
     @classmethod
     def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None,
-              outcome: Outcome | None = None) -> History:
+              outcome: Outcome | None = None, u_max: np.ndarray | None = None) -> History:
         """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n), ending as ``outcome``."""
         N, n = reference.shape[1], reference.shape[2]
         return cls(t=t, x=np.empty((0, N, 4 * n)), ddq=np.empty((0, N, n)), u=np.empty((0, N, n)),
                    v=np.empty((0, N, n)), errors=np.empty((0, 3, N, n)), reference=reference,
-                   outcome=outcome or Outcome(), keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}))
+                   outcome=outcome or Outcome(), keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}),
+                   u_max=u_max)
 
     @property
     def trial_numbers(self) -> np.ndarray:
@@ -101,7 +106,7 @@ class History:
         for i in range(self.n_trials):
             yield History(t=self.t, x=self.x[i:i + 1], ddq=self.ddq[i:i + 1], u=self.u[i:i + 1], v=self.v[i:i + 1],
                           errors=self.errors[i:i + 1], reference=self.reference, keys=self.keys,
-                          first_trial=self.first_trial + i)
+                          first_trial=self.first_trial + i, u_max=self.u_max)
 
     @cached_property
     def max_abs_all(self) -> np.ndarray:
@@ -114,6 +119,22 @@ class History:
         """RMS over the trial per trial, error signal and joint, shape (K, 3, n); computed once."""
         return np.sqrt(np.mean(self.errors ** 2, axis=2))
 
+    @property
+    def limits(self) -> np.ndarray:
+        """:attr:`u_max` as n numbers, N·m, ``inf`` where a joint has none (every joint without ``u_max``)."""
+        return np.full(self.n_joints, np.inf) if self.u_max is None else np.asarray(self.u_max, dtype=float)
+
+    @cached_property
+    def max_abs_u(self) -> np.ndarray:
+        """Peak commanded |u| per trial and joint, N·m, shape (K, n)."""
+        return np.abs(self.u).max(axis=1)
+
+    @cached_property
+    def sat_frac(self) -> np.ndarray:
+        """Fraction of the samples of each trial where the drive saturates, |u| > u_max, per trial and joint,
+        shape (K, n), in [0, 1] (0 without a limit)."""
+        return np.mean(np.abs(self.u) > self.limits, axis=1)
+
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""
         return self.max_abs_all[:, SIGNALS.index(signal)]
@@ -125,7 +146,7 @@ class History:
     def long_columns(self) -> dict[str, np.ndarray]:
         """The columns of ``errors.parquet`` without the run keys, one row per (trial, k, joint):
         ``trial`` (1-based), ``k``, ``t`` (s), ``joint`` (1-based), ``e_q`` (rad), ``e_dq`` (rad/s),
-        ``e_ddq`` (rad/s²), ``v`` (N·m); each of shape (K·N·n,)."""
+        ``e_ddq`` (rad/s²), ``v`` (N·m), ``u`` (the commanded torque, N·m); each of shape (K·N·n,)."""
         K, _, N, n = self.errors.shape
         trial, k, joint = np.meshgrid(self.trial_numbers, np.arange(N), np.arange(1, n + 1), indexing="ij")
         columns = {"trial": trial.ravel().astype(np.int32), "k": k.ravel().astype(np.int32),
@@ -134,6 +155,7 @@ class History:
         for i, name in enumerate(SIGNALS):
             columns[name] = self.errors[:, i].ravel()
         columns["v"] = self.v.ravel()
+        columns["u"] = self.u.ravel()
         return columns
 
     def frame(self):

@@ -52,3 +52,38 @@ def test_output_levels_keep_the_trials_they_say(tmp_path):
         pd.testing.assert_frame_equal(read_summary(tmp_path / level), full, check_exact=True)
     with pytest.raises(ConfigError, match="output.histories must be one of all, last, summary, got 'some'"):
         write_history(tmp_path / "bad", h, s.keys, histories="some")
+
+
+def test_the_commanded_torque_and_the_saturated_fraction_round_trip(tmp_path):
+    """plant.u_max=[20]: errors.parquet's u is the commanded torque of every sample (beyond the limit where the
+    drive saturates), summary.parquet's max_abs_u, u_max and sat_frac are its peak, the limit and the fraction of
+    samples with |u| > 20 N·m, counted here from u itself."""
+    s = setup_for("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0", "trials=3")
+    h = s.run()
+    write_history(tmp_path, h, s.keys)
+    df = read_errors(tmp_path)
+    u = df.pivot_table(index=["trial", "k"], columns="joint", values="u").to_numpy().reshape(3, -1, 2)
+    np.testing.assert_array_equal(u, h.u)
+    assert pq.read_schema(tmp_path / "errors.parquet").field("u").metadata == {b"unit": "N·m".encode()}
+    summary = read_summary(tmp_path).sort_values(["trial", "joint"])
+    frac = (np.abs(u) > 20.0).mean(axis=1)
+    assert frac[1:].min() > 0 and frac[0].max() == 0  # trial 1 (v = 0) stays within, the learned ones do not
+    np.testing.assert_array_equal(summary.sat_frac.to_numpy().reshape(3, 2), frac)
+    np.testing.assert_array_equal(summary.max_abs_u.to_numpy().reshape(3, 2), np.abs(u).max(axis=1))
+    assert set(summary.u_max) == {20.0} and np.abs(u).max() > 20.0
+
+
+def test_runs_saved_before_the_torque_columns_still_read(tmp_path):
+    """An errors.parquet without u and a summary.parquet without the torque columns (runs of older versions)
+    pass the column check and read as they are; figures of such a run draw no torque figure."""
+    from flexilc.experiment.saved import check_run
+    from flexilc.plots.trials import render_all
+
+    s = setup_for("learner=first_order", "sim.T=0.5", "trials=2")
+    s.save(s.run(), tmp_path, rerun=False)
+    for name, drop in (("errors.parquet", ["u"]), ("summary.parquet", ["max_abs_u", "u_max", "sat_frac"])):
+        pq.write_table(pq.read_table(tmp_path / name).drop_columns(drop), tmp_path / name)
+    run, why = check_run(tmp_path)
+    assert why == "" and "u" not in run.errors and "sat_frac" not in run.summary
+    files = render_all([run], {}, [1], tmp_path / "figures")
+    assert files and not any(f.startswith("torque") for f in files)

@@ -66,7 +66,7 @@ def test_every_blueprint_view_matches_logged_entities(tmp_path):
     entities = {c.entity_path for c in RrdReader(path).stream()}
     origins = [v["ViewBlueprint:space_origin"][0] for v in blueprint_views(path).values()
                if "ViewBlueprint:space_origin" in v]
-    assert len(origins) == 6 + 4 + 2 + 4 + 4 + 5  # the errors, inputs, tracking, rates and step tabs, and
+    assert len(origins) == 6 + 4 + 2 + 4 + 6 + 5  # the errors, inputs, tracking, rates and step tabs, and
     assert origins.count(f"/{RUN_LABEL}") == 5     # in each tab the line naming the run
     for origin in origins:
         assert any(e == origin or e.startswith(origin + "/") for e in entities), origin
@@ -96,3 +96,29 @@ def test_per_trial_bars_are_digits_of_accuracy_in_the_trials_colours_and_the_run
                     for k in (1, 2, 3)}
     assert text == f"**{run_name(s.keys, run_dir)}**" and "7_learner=third_order" in text
     assert run_name(s.keys, run_dir).startswith(f"{s.keys['learner']} · {s.keys['scenario']} · seed {s.keys['seed']}")
+
+
+def test_the_torque_limits_and_the_saturated_fraction_are_logged_as_the_summary_has_them(tmp_path):
+    """plant.u_max=[20]: ±20 N·m lines beside u in the inputs tab, and the per-trial peak |u| and saturated
+    fraction on the trial timeline equal to summary.parquet's; an unlimited run logs no limit line."""
+    s = setup_for("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0")
+    h = s.run()
+    assert h.sat_frac[1:].min() > 0  # the learned input drives the torque beyond the limit
+    write_history(tmp_path, h, s.keys)
+    series = read_series(write_recording(tmp_path, h, s.keys))
+    summary = read_summary(tmp_path)
+    for j in (1, 2):
+        for side, sign in (("upper", 1), ("lower", -1)):
+            t, limit = series[f"limits/u_max/joint_{j}/{side}"]
+            np.testing.assert_array_equal(limit[:, 0], [sign * 20.0] * 2)
+            np.testing.assert_allclose(t, [0.0, 1.0], atol=1e-9)
+        for name in ("max_abs_u", "sat_frac"):
+            trial, values = series[f"metrics/{name}/joint_{j}"]
+            np.testing.assert_array_equal(values[:, 0], summary[summary.joint == j].sort_values("trial")[name])
+    reader = RrdReader(tmp_path / "run.rrd")
+    queries = [q for chunk in reader.stream(store=reader.blueprints()[0]) for rb in [chunk.to_record_batch()]
+               if "ViewContents:query" in rb.schema.names for row in rb.column("ViewContents:query").to_pylist() for q in row]
+    assert {"/limits/u_max/joint_2/upper", "/limits/u_max/joint_2/lower"} <= set(queries)
+    free = setup_for("sim.T=0.2", "trials=1")
+    (tmp_path / "free").mkdir()
+    assert not any(e.startswith("limits/") for e in read_series(write_recording(tmp_path / "free", free.run(), free.keys)))

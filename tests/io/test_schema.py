@@ -171,4 +171,4 @@ def test_the_issue_case_through_the_console_script(tmp_path, good):
     assert res.returncode == 2 and res.stdout == ""
     assert one_line(res.stderr) == (f"flexilc: error: no complete saved run at or below {run}; skipped 1: errors.parquet: "
                                     "column 'e_q' is missing, found 'e_q_rad' instead (a run's error history has trial, "
-                                    "k, t, joint, e_q, e_dq, e_ddq, v, learner, scenario, seed)")
+                                    "k, t, joint, e_q, e_dq, e_ddq, v, u, learner, scenario, seed)")

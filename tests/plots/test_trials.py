@@ -58,3 +58,27 @@ def test_trial_axes_have_whole_trials_and_log_axes_label_within_each_decade(figu
         assert np.log10(high / low) > 2  # the run spans two decades ...
         assert len(labels) >= 6, labels  # ... labelled at 1, 2 and 5 times each power of ten
         assert all(float(text) == pytest.approx(y) for text, y in labels.items()), labels  # plain numbers
+
+
+def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
+    """plant.u_max=[20]: torque_<scenario>_<learner> shows the peak commanded |u| of each trial (the summary's
+    max_abs_u) against a dashed line at 20 N·m, and the saturated fraction in percent."""
+    exp = Experiment.from_overrides("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0", "trials=3")
+    exp.save(exp.run(), tmp_path, rerun=False)
+    kept = {}
+    mp = pytest.MonkeyPatch()
+    mp.setattr(trial_plots, "save", lambda fig, out_dir, stem: kept.setdefault(stem, fig) and [f"{stem}.png"])
+    try:
+        run = find_runs(tmp_path)[0]
+        files = trial_plots.render_all([run], {}, [1], tmp_path / "figures")
+    finally:
+        mp.undo()
+    assert "torque_nominal_norm_optimal.png" in files
+    axes = np.array(kept["torque_nominal_norm_optimal"].axes).reshape(2, 2)
+    s = run.summary
+    for j in (0, 1):
+        peak, limit = axes[0, j].get_lines()
+        np.testing.assert_array_equal(peak.get_ydata(), s[s.joint == j + 1].sort_values("trial").max_abs_u)
+        assert list(limit.get_ydata()) == [20.0, 20.0] and limit.get_linestyle() == "--"
+        np.testing.assert_allclose(axes[1, j].get_lines()[0].get_ydata(), 100 * s[s.joint == j + 1].sort_values("trial").sat_frac)
+    assert s.sat_frac.max() > 0
