@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
-from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANTS, REFERENCE
+from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANTS, REFERENCES
 from flexilc.config.schema import Config
 from flexilc.errors import ConfigError
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
@@ -138,30 +138,54 @@ def build_feedback(cfg, n: int) -> LinearFeedback:
     return instantiate(option.target, {k: c[k] for k in option.keys()}, "feedback", f"feedback.law={c['law']}", n=n)
 
 
-def build_reference(cfg, n: int):
-    """The reference of the reference group for an arm of ``n`` joints: the paper's
-    (:data:`flexilc.config.options.REFERENCE`) or the node's ``_target_``, a
-    :class:`flexilc.reference.Reference` built from its keys."""
+def build_reference(cfg, n: int, T: float):
+    """The reference of the reference group for an arm of ``n`` joints and a trial of ``T`` s, and a warning
+    naming the keys its ``kind`` ignores (set away from the group schema's defaults, e.g. ``reference.omega``
+    for ``kind: septic``), or None.
+
+    A shipped ``reference.kind`` (:data:`flexilc.config.options.REFERENCES`) is called with its keys and
+    those of ``n`` and ``T`` it takes (the table and the waypoints, which check the joints and the horizon
+    themselves); a node's ``_target_`` makes a :class:`flexilc.reference.Reference` from its keys."""
     c = _group_node(cfg, "reference")
     if c.get("_target_"):
         reference = _plugin(c, "reference")
         if getattr(reference, "n_joints", None) != n:
             raise ConfigError(f"the plant has {n} joints but the reference {type(reference).__name__} has "
                               f"{getattr(reference, 'n_joints', None)}")
-        return reference
-    reference = instantiate(REFERENCE.target, c, "reference", "reference")
+        return reference, None
+    if c["kind"] not in REFERENCES:
+        raise ConfigError(f"reference.kind: unknown kind {c['kind']!r} (known: {', '.join(REFERENCES)})")
+    option = REFERENCES[c["kind"]]
+    reads = option.keys()
+    reference = instantiate(option.target, {k: c[k] for k in reads}, "reference", f"reference.kind={c['kind']}",
+                            n=n, T=T)
     if reference.n_joints != n:
         raise ConfigError(f"the plant has {n} joints but reference.q0 has {reference.n_joints} entries "
                           "(set reference.q0 and reference.q_final, or use an experiment preset for this arm)")
-    return reference
+    return reference, _ignored_keys("reference", c, option)
+
+
+def _ignored_keys(group: str, c: dict, option) -> str | None:
+    """The warning naming the keys of the group node ``c`` that its shipped ``option`` does not read, set away
+    from the group schema's defaults (``learner.B`` for ``kind: norm_optimal``), or None."""
+    reads = option.keys()
+    defaults = dataclasses.asdict(GROUP_SCHEMAS[group]())
+    ignored = [k for k, v in c.items() if k not in reads and k not in (option.select, *option.group_keys)
+               and v != defaults[k]]
+    if not ignored:
+        return None
+    return (f"{group}.{option.select}={c[option.select]} ignores {', '.join(f'{group}.{k}' for k in ignored)} "
+            f"(it reads {', '.join(reads)})")
 
 
 def check_reference_angles(cfg, reference, grid: TimeGrid, q_bound: float) -> None:
     """Refuse a reference beyond ``sim.q_bound`` (degrees instead of rad?): the shipped option's angle keys
-    one by one (``reference.q0``, ``reference.q_final``), then q_d(t) over the grid."""
-    option = None if cfg.get("_target_") else REFERENCE
+    one by one (``reference.q0``, ``reference.q_final``, ``reference.waypoints``), then q_d(t) over the grid
+    (named by the option's motion key: ``reference.amplitude: q_d(t)``, ``reference.path: q_d(t)``)."""
+    c = _group_node(cfg, "reference")
+    option = None if c.get("_target_") else REFERENCES.get(c["kind"])
     for key in option.angle_keys if option else ():
-        check_radians(getattr(reference, key), q_bound, f"reference.{key}")
+        check_radians(c[key], q_bound, f"reference.{key}")
     where = f"reference.{option.motion_key}: q_d(t)" if option else "reference: q_d(t)"
     check_radians(reference.sample(grid.t)[0], q_bound, where)
 
@@ -240,13 +264,7 @@ def build_learner(cfg, model: ClosedLoop) -> tuple[Learner, str | None]:
     option = LEARNERS[c["kind"]]
     reads = option.keys()
     learner = instantiate(option.target, {k: c[k] for k in reads}, "learner", f"learner.kind={c['kind']}", model=model)
-    defaults = dataclasses.asdict(GROUP_SCHEMAS["learner"]())
-    ignored = [k for k, v in c.items() if k not in reads and k not in (option.select, *option.group_keys)
-               and v != defaults[k]]
-    if not ignored:
-        return learner, None
-    return learner, (f"learner.kind={c['kind']} ignores {', '.join(f'learner.{k}' for k in ignored)} "
-                     f"(it reads {', '.join(reads)})")
+    return learner, _ignored_keys("learner", c, option)
 
 
 def build_scenario(cfg, n: int) -> Scenario:
@@ -328,7 +346,7 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
     if len(cfg.scenario.delta) not in (1, n):
         raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
     feedback = build_feedback(cfg.feedback, n)
-    reference = build_reference(cfg.reference, n)
+    reference, ignored_keys = build_reference(cfg.reference, n, grid.T)
     scenario = build_scenario(cfg.scenario, n)
     gravity = None
     if feedforward and cfg.feedback.get("gravity_compensation", False):  # the controller's model of gravity: the nominal plant's
@@ -339,7 +357,7 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
     check_reference_angles(cfg.reference, reference, grid, cfg.sim.q_bound)  # after ClosedLoop has checked sim.q_bound
     check_step(loop, step_limit(loop))
     learner, ignored = build_learner(cfg.learner, nominal)
-    notes = [ignored] if ignored else []
+    notes = [note for note in (ignored_keys, ignored) if note]
     residual = getattr(learner, "eq9_residual", np.zeros(1))
     if np.any(np.abs(residual) > 1e-9):
         notes.append(f"learner {cfg.learner.name!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "

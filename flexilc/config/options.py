@@ -4,9 +4,8 @@ Four config groups take plug-ins: ``plant``, ``feedback``, ``learner`` and ``ref
 option is one dataclass below (its keys, with their types, defaults and units) whose ``target`` names,
 as a ``_target_`` does, the class or function :func:`flexilc.config.build.instantiate` calls with them,
 and one YAML in conf/<group>/ whose defaults list puts the group's schema under it. It is chosen by its
-name key (``plant.model``, ``feedback.law``, ``learner.kind``; the reference group ships one option and
-has none). A plug-in is a YAML of its own that names its class with ``_target_``; its keys are that
-class's arguments.
+name key (``plant.model``, ``feedback.law``, ``learner.kind``, ``reference.kind``). A plug-in is a YAML of
+its own that names its class with ``_target_``; its keys are that class's arguments.
 
 A group's schema (:data:`GROUP_SCHEMAS`) holds the keys of every shipped option of the group: it is
 built from the options, not kept by hand. So a key of another option of the group reaches the builder,
@@ -227,21 +226,76 @@ class LearnerPlugin:
 # ------------------------------------------------------------------------------------------ reference
 
 @dataclass
-class CosineReferenceOption(Option):
-    """The paper's move (:class:`flexilc.reference.cosine.CosineReference`): q_d(t) = q0 + amplitude
-    (1 − cos ωt) up to t_end, then q_final; ``amplitude: null`` makes the move end exactly at q_final,
-    amplitude = (q_final − q0) / (1 − cos ω t_end). Angles rad per joint, ω rad/s, t_end s."""
+class ReferenceOption(Option):
+    """A shipped desired link trajectory q_d(t), chosen by ``reference.kind`` (default ``cosine``, the
+    paper's). ``angle_keys``: its keys that are angles, each checked against ``sim.q_bound`` ("degrees
+    instead of rad?"); ``motion_key``: the key named when q_d(t) between them goes beyond the bound. The
+    table and waypoint references end where their motion ends (``t_end`` is the cosine's and septic's key)."""
+
+    select = "kind"
+    angle_keys: ClassVar[tuple[str, ...]] = ()
+    motion_key: ClassVar[str] = "kind"
+
+
+@dataclass
+class CosineReferenceOption(ReferenceOption):
+    """``kind: cosine``, the paper's move (:class:`flexilc.reference.cosine.CosineReference`): q_d(t) = q0 +
+    amplitude (1 − cos ωt) up to t_end, then q_final; ``amplitude: null`` makes the move end exactly at
+    q_final, amplitude = (q_final − q0) / (1 − cos ω t_end). Angles rad per joint, ω rad/s, t_end s."""
 
     target = "flexilc.reference.cosine.CosineReference"
-    #: Its keys that are angles, each checked against ``sim.q_bound`` ("degrees instead of rad?"), and
-    #: the key that shapes q_d(t) between them, named when q_d(t) goes beyond the bound.
-    angle_keys: ClassVar[tuple[str, ...]] = ("q0", "q_final")
-    motion_key: ClassVar[str] = "amplitude"
+    angle_keys = ("q0", "q_final")
+    motion_key = "amplitude"
+    kind: str = "cosine"
     q0: list[float] = field(default_factory=lambda: [-1.57, 2.967])
     amplitude: list[float] | None = field(default_factory=lambda: [0.916, -1.047])
     omega: float = 1.26
     t_end: float = 2.5
     q_final: list[float] = field(default_factory=lambda: [0.261, 0.8726])
+
+
+@dataclass
+class SepticReferenceOption(ReferenceOption):
+    """``kind: septic`` (:func:`flexilc.reference.septic.septic`): from q0 to q_final (rad per joint) in
+    t_end (s) along 35τ⁴ − 84τ⁵ + 70τ⁶ − 20τ⁷, τ = t / t_end, at rest with zero jerk at both ends, then held;
+    the paper's start, goal and duration by default."""
+
+    target = "flexilc.reference.septic.septic"
+    angle_keys = ("q0", "q_final")
+    motion_key = "t_end"
+    kind: str = "septic"
+    q0: list[float] = field(default_factory=lambda: [-1.57, 2.967])
+    q_final: list[float] = field(default_factory=lambda: [0.261, 0.8726])
+    t_end: float = 2.5
+
+
+@dataclass
+class TableReferenceOption(ReferenceOption):
+    """``kind: table`` (:func:`flexilc.io.reference_table.table`): q_d(t) from the Parquet or CSV file
+    ``path`` (long layout t, joint, q, optional dq, ddq), through a quintic spline; it must reach sim.T."""
+
+    target = "flexilc.io.reference_table.table"
+    motion_key = "path"
+    kind: str = "table"
+    path: str | None = None
+
+
+@dataclass
+class WaypointsReferenceOption(ReferenceOption):
+    """``kind: waypoints`` (:func:`flexilc.reference.septic.waypoints`): rest-to-rest septic legs through
+    the ``waypoints`` (poses, rad per joint, ≥ 2), each as short as the limits ``v_max`` (rad/s), ``a_max``
+    (rad/s²), ``j_max`` (rad/s³) allow (one number for every joint or one per joint), with a hold of
+    ``dwell`` (s) at each intermediate waypoint; the motion must end within sim.T."""
+
+    target = "flexilc.reference.septic.waypoints"
+    angle_keys = ("waypoints",)
+    motion_key = "waypoints"
+    kind: str = "waypoints"
+    waypoints: list[Any] | None = None  # poses, each a list of numbers (checked by the target)
+    v_max: list[float] | None = None
+    a_max: list[float] | None = None
+    j_max: list[float] | None = None
+    dwell: float = 0.0
 
 
 # ------------------------------------------------------------------------------------- the tables
@@ -254,13 +308,14 @@ def shipped(base: type) -> dict[str, type]:
 PLANTS = shipped(PlantOption)
 FEEDBACK_LAWS = shipped(FeedbackOption)
 LEARNERS = shipped(LearnerOption)
-REFERENCE = CosineReferenceOption  # the reference group's one shipped option, the default without ``_target_``
+REFERENCES = shipped(ReferenceOption)
 
 
 def group_schema(name: str, options, *extra: type) -> type:
     """One dataclass with the fields of every class of ``options`` and ``extra``, in order of first
     appearance; the name key's default is the first option's (the group's default), any other field the
-    options share must agree in type and default (else TypeError)."""
+    options share must agree in type and default (else TypeError). It is made a name of this module, so a
+    config holding it pickles (a launcher's worker returns its job's config to the launching process)."""
     fields: dict[str, tuple] = {}
     for cls in (*options, *extra):
         hints = typing.get_type_hints(cls)
@@ -270,8 +325,11 @@ def group_schema(name: str, options, *extra: type) -> type:
                 fields[f.name] = spec
             elif f.name != getattr(cls, "select", None) and _value(spec) != _value(fields[f.name]):
                 raise TypeError(f"{cls.__name__}.{f.name} differs from the same key of another {name} option")
-    return dataclasses.make_dataclass(name, [(key, hint, field(default=f.default, default_factory=f.default_factory))
-                                             for key, (hint, f) in fields.items()])
+    schema = dataclasses.make_dataclass(name, [(key, hint, field(default=f.default, default_factory=f.default_factory))
+                                               for key, (hint, f) in fields.items()])
+    schema.__module__ = __name__  # make_dataclass's module argument is Python 3.12's
+    globals()[name] = schema
+    return schema
 
 
 def _value(spec: tuple) -> tuple:
@@ -285,5 +343,5 @@ GROUP_SCHEMAS: dict[str, type] = {
     "plant": group_schema("PlantGroup", PLANTS.values()),
     "feedback": group_schema("FeedbackGroup", FEEDBACK_LAWS.values()),
     "learner": group_schema("LearnerGroup", LEARNERS.values(), LearnerPlugin),
-    "reference": group_schema("ReferenceGroup", [REFERENCE]),
+    "reference": group_schema("ReferenceGroup", REFERENCES.values()),
 }

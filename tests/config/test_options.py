@@ -14,9 +14,10 @@ from flexilc.config import options
 from flexilc.config.build import resolve
 from flexilc.config.compose import CONFIG_DIR, compose_config
 
-TABLES = {"plant": options.PLANTS, "feedback": options.FEEDBACK_LAWS, "learner": options.LEARNERS}
+TABLES = {"plant": options.PLANTS, "feedback": options.FEEDBACK_LAWS, "learner": options.LEARNERS,
+          "reference": options.REFERENCES}
 #: Each group's options, with what the build passes besides their keys
-OPTIONS = [(o, ()) for o in (*options.PLANTS.values(), options.REFERENCE)] + [
+OPTIONS = [(o, ()) for o in options.PLANTS.values()] + [(o, ("n", "T")) for o in options.REFERENCES.values()] + [
     (o, ("n",)) for o in options.FEEDBACK_LAWS.values()] + [(o, ("model",)) for o in options.LEARNERS.values()]
 
 
