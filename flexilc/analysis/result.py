@@ -75,6 +75,9 @@ class AnalysisResult:
         Frequencies of the frequency map, rad/s.
     factors : dict of str to ndarray (F,), optional
         Convergence factor at each frequency, per configuration.
+    feasibility : dict, optional
+        The motor torque the reference needs on the nominal model against the drives' limits
+        (:func:`flexilc.analysis.feasibility.feasibility`).
     """
 
     learner: str
@@ -89,6 +92,7 @@ class AnalysisResult:
     frequency_map: dict | None = None
     omega: np.ndarray | None = None
     factors: dict | None = None
+    feasibility: dict | None = None
 
     @property
     def bound_text(self) -> str:
@@ -112,5 +116,5 @@ class AnalysisResult:
     def to_json(self, figures: list[str] | tuple = ()) -> dict:
         """The content of ``analysis.json`` (the per-frequency arrays stay out: they are the figure)."""
         keys = ("learner", "order", "verdict", "reason", "eq8_sum", "spectral_radius", "monotonic_bound",
-                "frequency_map", "trials", "timings_s")
+                "frequency_map", "trials", "timings_s", "feasibility")
         return _jsonable({**{k: getattr(self, k) for k in keys}, "figures": list(figures)})

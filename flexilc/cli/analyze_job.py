@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from hydra.core.hydra_config import HydraConfig
@@ -29,6 +30,8 @@ def analyze_task(cfg: DictConfig) -> dict:
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     exp = Experiment.from_config(cfg)
+    for message in exp.warnings:  # as flexilc run prints them (an infeasible reference under plant.u_max, ...)
+        print(f"flexilc: warning: {message}", file=sys.stderr)
     with progress(1, f"analyze {exp.keys['learner']}", cfg.output.progress, unit="step") as bar:
 
         def on_step(done: int, total: int, label: str) -> None:

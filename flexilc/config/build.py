@@ -19,6 +19,8 @@ import typing
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from flexilc.analysis.feasibility import feasibility
+from flexilc.analysis.feasibility import warning as feasibility_warning
 from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
 from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANTS, REFERENCES
@@ -367,11 +369,15 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
 
 def build_run(cfg) -> dict:
     """Build and check everything in a composed run config: the fields of a
-    :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict."""
+    :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict;
+    among them the feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`),
+    whose warning line joins the warnings when the reference needs more torque than the limits give."""
     grid = _checked_grid(cfg)
     parts = _parts(cfg, grid, build_plant(cfg.plant))
-    return dict(parts, trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg), config=cfg,
-                memory_budget_gb=cfg.sim.memory_budget_gb)
+    report = feasibility(parts["nominal"])  # the torque the reference needs against plant.u_max, before any trial
+    notes = tuple(note for note in (feasibility_warning(report),) if note)
+    return dict(parts, warnings=parts["warnings"] + notes, feasibility=report, trials=int(cfg.trials),
+                seed=int(cfg.seed), keys=run_keys(cfg), config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
 
 
 def check_run(cfg, cache: dict) -> None:

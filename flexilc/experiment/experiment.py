@@ -46,7 +46,12 @@ class Experiment:
     keys : dict
         Run keys stored with every result: ``learner``, ``scenario``, ``seed``.
     warnings : tuple of str
-        What the build found questionable but allowed (e.g. eq. 9 does not hold), as data.
+        What the build found questionable but allowed (e.g. eq. 9 does not hold, a reference that needs
+        more torque than plant.u_max), as data.
+    feasibility : dict or None
+        The motor torque the reference needs on the nominal model against the drives' limits
+        (:func:`flexilc.analysis.feasibility.feasibility`), run.json's and analysis.json's ``feasibility``;
+        None: computed when first written (an Experiment built from Python objects).
     config : DictConfig or None
         The composed config it was built from, if any (saved as ``.hydra/config.yaml`` by the CLI).
     memory_budget_gb : float or None
@@ -62,6 +67,7 @@ class Experiment:
     seed: int = 0
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     warnings: tuple = ()
+    feasibility: dict | None = None
     config: object = None
     memory_budget_gb: float | None = None
 
@@ -93,9 +99,9 @@ class Experiment:
         return history
 
     def analyze(self, trials: int | None = None, on_step: Callable[[int, int, str], None] | None = None):
-        """Convergence analysis on the nominal model (:mod:`flexilc.analysis`); returns an
-        :class:`~flexilc.analysis.result.AnalysisResult`. The eq. 7 analysis for the paper's law,
-        the linearised-model check for any other learner; ``on_step(done, total, label)`` is called
+        """Convergence analysis on the nominal model (:mod:`flexilc.analysis`), with the reference's feasibility
+        under the torque limits; returns an :class:`~flexilc.analysis.result.AnalysisResult`. The eq. 7
+        analysis for the paper's law, the linearised-model check for any other learner; ``on_step(done, total, label)`` is called
         as each of its steps starts (:mod:`flexilc.analysis.steps`)."""
         from flexilc.analysis.analyze import analyze
         from flexilc.analysis.any_learner import analyze_any
@@ -109,9 +115,15 @@ class Experiment:
         check_memory(estimate, budget_bytes(self.memory_budget_gb),
                      f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
                      "raise sim.dt, shorten sim.T or lower trials")
-        if isinstance(self.learner, HigherOrderILC):
-            return analyze(self, trials=trials, on_step=on_step)
-        return analyze_any(self, trials, on_step=on_step)
+        result = (analyze(self, trials=trials, on_step=on_step) if isinstance(self.learner, HigherOrderILC)
+                  else analyze_any(self, trials, on_step=on_step))
+        return replace(result, feasibility=self.feasibility_report())
+
+    def feasibility_report(self) -> dict:
+        """:attr:`feasibility`, computed on the nominal loop when the build did not."""
+        from flexilc.analysis.feasibility import feasibility
+
+        return self.feasibility if self.feasibility is not None else feasibility(self.nominal)
 
     def save(self, history: History, out_dir: str | Path, rerun: bool = True, histories: str = "all", **info) -> list[str]:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet`` (the trials ``histories``
@@ -170,7 +182,8 @@ class Experiment:
                 sink.abort()
             raise
         fields = dict(self.keys, output_dir=str(out_dir), trials_requested=self.trials, learner_order=self.learner.order,
-                      warnings=list(self.warnings), trials_completed=completed, histories=histories, files=files)
+                      warnings=list(self.warnings), feasibility=self.feasibility_report(), trials_completed=completed,
+                      histories=histories, files=files)
         if last is not None:
             fields["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()
         record.finish(outcome, **{**fields, **added, **info})

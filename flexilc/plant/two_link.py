@@ -169,6 +169,10 @@ class TwoLinkElastic:
         c12 = np.cos(q[0] + q[1])
         return np.array([(m1 + m2) * g * L1 * np.cos(q[0]) + m2 * g * L2 * c12, m2 * g * L2 * c12])
 
+    def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """c(q, dq) + g(q), N·m, shape (2,) (as :meth:`flexilc.plant.chain.ElasticChain.bias`)."""
+        return self.coriolis(q, dq) + self.gravity(q)
+
     def rest_state(self, q0: np.ndarray) -> np.ndarray:
         """State at rest under gravity with links at ``q0``: th = q0 + K⁻¹ g(q0), shape (8,)."""
         q0 = np.asarray(q0, dtype=float)

@@ -114,3 +114,33 @@ def test_bad_urdf_settings_are_named(kwargs, named):
     args = dict(J=1.0, K=1e4) | kwargs
     with pytest.raises(ConfigError, match=named):
         urdf_chain(**args)
+
+
+def test_urdf_arms_take_the_effort_limits_unless_given():
+    """plant=urdf: u_max null is the URDF's effort limits of the kept joints (UR5: 150 N·m for the big three,
+    28 N·m for the wrist), one number or one per kept joint overrides them, inf is no limit on a joint."""
+    assert urdf_chain(J=0.5, K=2e4, robot="ur5").u_max == (150.0, 150.0, 150.0, 28.0, 28.0, 28.0)
+    kept = urdf_chain(J=0.5, K=2e4, robot="ur5", joints=["shoulder_lift_joint", "wrist_1_joint"])
+    assert kept.u_max == (150.0, 28.0) and kept.scaled({"m": 1.2}).u_max == (150.0, 28.0)
+    assert urdf_chain(J=0.5, K=2e4, robot="ur5", u_max=[float("inf")]).u_max == (float("inf"),) * 6
+    with pytest.raises(ConfigError, match=r"^plant.u_max has 2 entries but the arm has 6 joints: give one number or 6 "
+                                          r"\(one per joint\), got \[100.0, 50.0\]$"):
+        urdf_chain(J=0.5, K=2e4, robot="ur5", u_max=[100.0, 50.0])
+    with pytest.raises(ConfigError, match=r"^plant.u_max\[1\] must be a positive number \(inf: no limit\), got -inf$"):
+        planar_chain(2, m=1.0, L=1.0, u_max=[10.0, float("-inf")])
+
+
+@pytest.mark.e2e
+@pytest.mark.parametrize(("args", "line"), [
+    (["plant.u_max=[30,30,30]"], "plant.u_max has 3 entries but the arm has 2 joints: give one number or 2 (one per "
+                                 "joint), got [30.0, 30.0, 30.0]"),
+    (["plant.u_max=[30,-5]"], "plant.u_max[1] must be a positive number (inf: no limit), got -5.0"),
+    (["plant=urdf_ur5", "experiment=urdf_ur5", "plant.u_max=[0]"], "plant.u_max[0] must be a positive number "
+                                                                    "(inf: no limit), got 0.0"),
+])
+def test_bad_limits_through_the_console_script_are_exit_2_and_one_line(tmp_path, args, line):
+    import subprocess
+
+    res = subprocess.run(["flexilc", "run", "trials=1", *args, f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 2 and res.stderr.strip().splitlines() == [f"flexilc: error: {line}"], res.stderr
