@@ -149,7 +149,7 @@ def write_input_bag(path: str | Path, v: np.ndarray, t: np.ndarray, joints: list
             for tk, vk in zip(np.rint(np.asarray(t) * 1e9).astype(np.int64), v, strict=True):
                 stamp = Time(sec=int(tk // 1_000_000_000), nanosec=int(tk % 1_000_000_000))
                 msg = JointState(header=Header(stamp=stamp, frame_id=""), name=list(joints), position=empty,
-                                 velocity=empty, effort=np.asarray(vk, dtype=float))
+                                 velocity=empty, effort=np.ascontiguousarray(vk, dtype=float))
                 writer.write(connection, int(tk), store.serialize_cdr(msg, JOINT_STATE))
         old = scratch / "old"
         if path.exists():

@@ -171,7 +171,13 @@ def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
     assert code == 2 and "measured.resample=true" in err
     code, err = cli(capsys, *args, "--state", tmp_path / "b", "measured.resample=true")
     assert code == 0, err
-    assert len(pd.read_parquet(tmp_path / "v.parquet")) == 2 * len(t)
+    v_2 = pd.read_parquet(tmp_path / "v.parquet").sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
+    assert len(v_2) == len(t) and np.abs(v_2).max() > 0
+    # the next log at 2 ms holds every other sample of v_2: checked at its own times, it is the issued input
+    log_frame(t[::2], q[::2], v_2[::2]).to_parquet(path)
+    args = [a for a in args if a != "--new"]
+    code, err = cli(capsys, *args, "--state", tmp_path / "b", "measured.resample=true")
+    assert code == 0, err
 
 
 def test_a_state_is_refused_by_another_learner(capsys, tmp_path):
@@ -262,3 +268,18 @@ def test_a_log_whose_v_is_not_the_issued_input_is_refused_and_one_within_v_tol_i
     log_frame(t, res.x[:, :2], v_2.astype(np.float32).astype(float)).to_parquet(log)  # v logged in float32: 7 digits
     code, err = cli(capsys, "learn-step", "--data", log, "--state", state, "--out", out, *SAFE)
     assert code == 0, err
+
+
+def test_joint_names_default_to_the_plants_and_are_checked():
+    from flexilc.apps.learn_step import joint_names
+    from flexilc.errors import ConfigError
+
+    paper = Experiment.from_overrides("learner=first_order")
+    assert joint_names(paper, {"joints": None}) == ["joint1", "joint2"]
+    assert joint_names(paper, {"joints": ["shoulder", "elbow"]}) == ["shoulder", "elbow"]
+    for bad in (["a"], ["a", "a"]):
+        with pytest.raises(ConfigError, match="2 distinct names"):
+            joint_names(paper, {"joints": bad})
+    ur5 = Experiment.from_overrides("experiment=urdf_ur5")
+    assert joint_names(ur5, {"joints": None}) == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                                                   "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]

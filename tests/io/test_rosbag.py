@@ -1,6 +1,7 @@
 """ROS 2 bags: a simulated trial recorded with rosbags' own writer reads like its Parquet log; bad bags exit 2."""
 
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -22,6 +23,7 @@ OVERRIDES = ["learner=pd_q_first", "sim.T=1.0", "output.rerun=false"]
 JITTER = 50e-6  # s, the stamps' jitter: ±50 µs at 1 kHz (measured.jitter = 0.1 allows ±100 µs)
 NAMES = ["joint2", "joint1"]  # the bag names the joints in another order than the config (joint1, joint2)
 START_NS = 1_765_000_000_123_456_789  # a wall-clock start: stamps are absolute in a real bag
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def joint_state(ns, names, position=(), velocity=(), effort=()):
@@ -131,9 +133,13 @@ def test_learn_step_on_a_bag_gives_the_next_input_of_the_parquet_log(capsys, tmp
         state = tmp_path / f"state_{name}"
         shutil.copytree(trial["state"], state)
         outs[name] = tmp_path / f"v_{name}.parquet"
-        code, err = cli(capsys, "learn-step", "--data", data, "--state", state, "--out", outs[name], *OVERRIDES)
+        code, err = cli(capsys, "learn-step", "--data", data, "--state", state, "--out", outs[name],
+                        "--out-bag", tmp_path / f"v_{name}_bag", *OVERRIDES)
         assert code == 0, err
     va, vb = (pd.read_parquet(outs[k]).v.to_numpy() for k in ("parquet", "bag"))
+    with Reader(tmp_path / "v_bag_bag") as reader:  # the next input as a bag holds the same numbers
+        np.testing.assert_array_equal(
+            np.concatenate([STORE.deserialize_cdr(raw, c.msgtype).effort for c, _, raw in reader.messages()]), vb)
     inner, last = interpolation_bound(trial)
     # pd_q_first: v_3 = Q(v_2 + B·(e_q + 0.5 s·e_dq) led by 0.15 s), B = 40 N·m/rad; Q a zero-phase
     # Butterworth whose impulse response sums to 1 in absolute value within a few %: allow 1.2
@@ -197,3 +203,18 @@ def test_bad_bags_give_exit_2_and_one_line_naming_topic_joint_or_time(capsys, tm
         assert code == 2 and len(lines) == 1 and "Traceback" not in err, (name, err)
         assert expect in lines[0] and EXTRA.get(name, "") in lines[0] and str(path) in lines[0], (name, lines[0])
         assert not (tmp_path / f"st_{name}").exists(), "a refused log makes no state"
+
+
+@pytest.mark.e2e  # the README's session: learn-step in child processes
+def test_the_readme_ros_session_runs_as_written(capfd, tmp_path, monkeypatch):
+    text = README.read_text()
+    section = text[text.index("## ROS 2 logs"):]
+    start = section.index("```python\n") + len("```python\n")
+    code = section[start:section.index("```", start)]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "README.md", "exec"), {"__name__": "readme"})  # noqa: S102 - the README's own example
+    said = capfd.readouterr().out
+    quoted = section[section.index("It prints `") + len("It prints `"):].split("`")[0]
+    assert quoted in said and "trial 3 measured, max|e_q| = [0.04117" in said, said
+    with np.load(tmp_path / "state" / "next_input.npz") as issued:
+        assert int(issued["trial"]) == 4
