@@ -8,7 +8,8 @@ clip at ±u_max; the applied torque is its clip) and the run keys ``learner``, `
 
 ``summary.parquet``: one row per (trial, joint) with ``max_abs_*`` and ``rms_*`` of each
 error signal, ``max_abs_u`` (N·m, the peak commanded |u|), ``u_max`` (N·m, the drive's limit,
-``inf`` for none) and ``sat_frac`` (the fraction of the trial's samples with |u| > u_max), and
+``inf`` for none) and ``sat_frac`` (the fraction of the trial's samples with |u| > u_max + 1 µN·m,
+:data:`flexilc.run.history.SATURATION_TOL`), and
 the run keys. Runs saved before ``u`` and the torque columns existed lack them; the readers
 accept that (:attr:`flexilc.io.schema.FileKind.added`).
 

@@ -10,6 +10,9 @@ import numpy as np
 from flexilc.run.outcome import Outcome
 
 SIGNALS = ("e_q", "e_dq", "e_ddq")
+#: A commanded torque is saturated when |u| > u_max + this, N·m: the drive's clip changes it by more than a
+#: micro-N·m (an update that puts u on the limit lands within its solver's tolerance of it, not beyond).
+SATURATION_TOL = 1e-6
 
 
 @dataclass
@@ -131,9 +134,9 @@ class History:
 
     @cached_property
     def sat_frac(self) -> np.ndarray:
-        """Fraction of the samples of each trial where the drive saturates, |u| > u_max, per trial and joint,
-        shape (K, n), in [0, 1] (0 without a limit)."""
-        return np.mean(np.abs(self.u) > self.limits, axis=1)
+        """Fraction of the samples of each trial where the drive saturates, |u| > u_max (+ :data:`SATURATION_TOL`),
+        per trial and joint, shape (K, n), in [0, 1] (0 without a limit)."""
+        return np.mean(np.abs(self.u) > self.limits + SATURATION_TOL, axis=1)
 
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""

@@ -6,7 +6,9 @@ import pytest
 from flexilc.errors import ConfigError
 from flexilc.io.parquet import read_errors, read_summary, write_history
 from flexilc.run.driver import run_trials
+from flexilc.run.history import SATURATION_TOL
 from tests.helpers.experiments import setup_for
+from tests.helpers.saturation import saturated_history
 
 
 def test_parquet_round_trip(tmp_path):
@@ -55,19 +57,19 @@ def test_output_levels_keep_the_trials_they_say(tmp_path):
 
 
 def test_the_commanded_torque_and_the_saturated_fraction_round_trip(tmp_path):
-    """plant.u_max=[20]: errors.parquet's u is the commanded torque of every sample (beyond the limit where the
-    drive saturates), summary.parquet's max_abs_u, u_max and sat_frac are its peak, the limit and the fraction of
-    samples with |u| > 20 N·m, counted here from u itself."""
-    s = setup_for("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0", "trials=3")
-    h = s.run()
+    """plant.u_max=[20] and inputs that drive the torque beyond it: errors.parquet's u is the commanded torque of
+    every sample, summary.parquet's max_abs_u, u_max and sat_frac are its peak, the limit and the fraction of
+    samples with |u| > 20 N·m (+ 1 µN·m), counted here from u itself."""
+    s = setup_for("plant.u_max=[20]", "sim.T=1.0")
+    h = saturated_history(s)
     write_history(tmp_path, h, s.keys)
     df = read_errors(tmp_path)
     u = df.pivot_table(index=["trial", "k"], columns="joint", values="u").to_numpy().reshape(3, -1, 2)
     np.testing.assert_array_equal(u, h.u)
     assert pq.read_schema(tmp_path / "errors.parquet").field("u").metadata == {b"unit": "N·m".encode()}
     summary = read_summary(tmp_path).sort_values(["trial", "joint"])
-    frac = (np.abs(u) > 20.0).mean(axis=1)
-    assert frac[1:].min() > 0 and frac[0].max() == 0  # trial 1 (v = 0) stays within, the learned ones do not
+    frac = (np.abs(u) > 20.0 + SATURATION_TOL).mean(axis=1)
+    assert frac[1:].min() > 0 and frac[0].max() == 0  # trial 1 (v = 0) stays within, the others do not
     np.testing.assert_array_equal(summary.sat_frac.to_numpy().reshape(3, 2), frac)
     np.testing.assert_array_equal(summary.max_abs_u.to_numpy().reshape(3, 2), np.abs(u).max(axis=1))
     assert set(summary.u_max) == {20.0} and np.abs(u).max() > 20.0

@@ -8,6 +8,7 @@ from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors
 from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 from tests.helpers.recordings import blueprint_views, read_series
+from tests.helpers.saturation import saturated_history
 
 
 def rgb(packed):
@@ -101,9 +102,9 @@ def test_per_trial_bars_are_digits_of_accuracy_in_the_trials_colours_and_the_run
 def test_the_torque_limits_and_the_saturated_fraction_are_logged_as_the_summary_has_them(tmp_path):
     """plant.u_max=[20]: ±20 N·m lines beside u in the inputs tab, and the per-trial peak |u| and saturated
     fraction on the trial timeline equal to summary.parquet's; an unlimited run logs no limit line."""
-    s = setup_for("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0")
-    h = s.run()
-    assert h.sat_frac[1:].min() > 0  # the learned input drives the torque beyond the limit
+    s = setup_for("plant.u_max=[20]", "sim.T=1.0")
+    h = saturated_history(s)
+    assert h.sat_frac[1:].min() > 0  # the inputs drive the torque beyond the limit
     write_history(tmp_path, h, s.keys)
     series = read_series(write_recording(tmp_path, h, s.keys))
     summary = read_summary(tmp_path)

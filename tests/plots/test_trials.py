@@ -6,6 +6,7 @@ import pytest
 from flexilc.experiment.experiment import Experiment
 from flexilc.experiment.saved import find_runs
 from flexilc.plots import trials as trial_plots
+from tests.helpers.saturation import saturated_history
 
 SHOWN = [1, 2, 5, 10, 20, 30]  # conf/reproduce.yaml's shown_trials
 FAMILIES = {"paper": ["first_order", "third_order"], "flexilc": ["pd_q_first", "pd_q_third"]}
@@ -63,8 +64,8 @@ def test_trial_axes_have_whole_trials_and_log_axes_label_within_each_decade(figu
 def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
     """plant.u_max=[20]: torque_<scenario>_<learner> shows the peak commanded |u| of each trial (the summary's
     max_abs_u) against a dashed line at 20 N·m, and the saturated fraction in percent."""
-    exp = Experiment.from_overrides("learner=norm_optimal", "plant.u_max=[20]", "sim.T=1.0", "trials=3")
-    exp.save(exp.run(), tmp_path, rerun=False)
+    exp = Experiment.from_overrides("plant.u_max=[20]", "sim.T=1.0", "trials=3")
+    exp.save(saturated_history(exp), tmp_path, rerun=False)
     kept = {}
     mp = pytest.MonkeyPatch()
     mp.setattr(trial_plots, "save", lambda fig, out_dir, stem: kept.setdefault(stem, fig) and [f"{stem}.png"])
@@ -73,8 +74,8 @@ def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
         files = trial_plots.render_all([run], {}, [1], tmp_path / "figures")
     finally:
         mp.undo()
-    assert "torque_nominal_norm_optimal.png" in files
-    axes = np.array(kept["torque_nominal_norm_optimal"].axes).reshape(2, 2)
+    assert "torque_nominal_third_order.png" in files
+    axes = np.array(kept["torque_nominal_third_order"].axes).reshape(2, 2)
     s = run.summary
     for j in (0, 1):
         peak, limit = axes[0, j].get_lines()

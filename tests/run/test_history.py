@@ -23,3 +23,15 @@ def test_an_empty_history_carries_its_grid_reference_and_outcome():
     assert h.n_trials == 0 and h.n_joints == 2 and h.x.shape == (0, 3, 8) and h.max_abs("e_q").shape == (0, 2)
     assert (h.status, h.diverged_trial, h.diverged_t, h.diverged_reason) == ("diverged", 1, 0.25, "non-finite state")
     assert h.outcome is outcome and History.empty(h.t, h.reference).status == "complete"
+
+
+def test_the_saturated_fraction_counts_torques_beyond_the_limit_by_more_than_a_micro_newton_metre():
+    """u_max = (2, inf): on joint 1, 2 + 5e-7 N·m (an update on the limit, within its solver's tolerance) is not
+    saturated, 2 + 2e-6 and -3 are; joint 2 has no limit. The peak is the commanded |u|."""
+    u = np.array([[[1.0, 1e9], [2.0 + 5e-7, 0.0], [2.0 + 2e-6, 0.0], [-3.0, 0.0]]])
+    h = History.empty(np.arange(4.0), np.zeros((3, 4, 2)), u_max=np.array([2.0, np.inf]))
+    h = History(t=h.t, x=np.zeros((1, 4, 8)), ddq=np.zeros((1, 4, 2)), u=u, v=np.zeros((1, 4, 2)),
+                errors=np.zeros((1, 3, 4, 2)), reference=h.reference, u_max=h.u_max)
+    np.testing.assert_array_equal(h.sat_frac, [[0.5, 0.0]])
+    np.testing.assert_array_equal(h.max_abs_u, [[3.0, 1e9]])
+    assert next(h.trials()).u_max is h.u_max and History.empty(h.t, h.reference).limits.tolist() == [np.inf] * 2
