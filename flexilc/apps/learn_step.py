@@ -61,7 +61,9 @@ def _open_state(state: Path, exp: Experiment, data: Path | None, new: bool) -> t
                               "to start a session with this log as trial 1 (or correct the path)")
         return None
     if not (state / SESSION_FILE).is_file():
-        raise ConfigError(f"--state {state}: not empty and not a learn-step state (no {SESSION_FILE})")
+        older = (" (made by an older flexilc, which did not record the input it issued: start a new state)"
+                 if (state / MEASURED_DIR).is_dir() else "")
+        raise ConfigError(f"--state {state}: not empty and not a learn-step state (no {SESSION_FILE}){older}")
     saved = json.loads((state / SESSION_FILE).read_text())
     for key, value in _setup(exp).items():
         if saved.get(key) != value:

@@ -283,3 +283,14 @@ def test_joint_names_default_to_the_plants_and_are_checked():
     ur5 = Experiment.from_overrides("experiment=urdf_ur5")
     assert joint_names(ur5, {"joints": None}) == ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                                                    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+
+
+def test_a_directory_that_is_not_a_session_is_refused_and_an_older_state_says_so(capsys, tmp_path):
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("mine")
+    (tmp_path / "old" / "measured").mkdir(parents=True)  # a state of learn-step before session.json
+    for name, extra in (("other", ""), ("old", "made by an older flexilc")):
+        code, err = cli(capsys, "learn-step", "--state", tmp_path / name, "--out", tmp_path / "v.parquet",
+                        "learner=first_order")
+        assert code == 2 and "not a learn-step state (no session.json)" in err and extra in err, err
+    assert (tmp_path / "other" / "notes.txt").read_text() == "mine" and not (tmp_path / "v.parquet").exists()
