@@ -12,4 +12,4 @@ J: [0.5, 0.5, 0.3, 0.05, 0.05, 0.05]           # kg·m², rotor inertias (reflec
 K: [20000.0, 20000.0, 10000.0, 3000.0, 3000.0, 3000.0]  # N·m/rad, joint stiffness
 F1: [0.0]           # N·m·s/rad
 Fm: [0.0]           # N·m·s/rad
-u_max: null         # N·m, drive torque limits per kept joint; null = the URDF's effort limits (UR5: 150, 150, 150, 28, 28, 28); [.inf] = none
+u_max: null         # N·m, drive torque limits per kept joint; null = the URDF's effort limits (UR5: 150, 150, 150, 28, 28, 28); [.inf] = none (inf on the command line)
