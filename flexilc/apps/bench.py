@@ -1,14 +1,18 @@
-"""``flexilc bench``: time one default trial of the compiled kernel, next to plain C.
+"""``flexilc bench``: time one default trial of the compiled kernel, next to plain C and a table reference.
 
-Both kernels run the same RK4 trial (T = 3 s, dt = 1 ms, default plant and feedback,
-v = 0) alternately in one process, so that machine noise hits both alike; medians and
-their ratio are reported. The C twin (``flexilc/sim/kernel_c.c``) is compiled with the
-system C compiler at -O2 when one is available.
+The kernels run the same RK4 trial (T = 3 s, dt = 1 ms, default plant and feedback,
+v = 0) alternately in one process, so that machine noise hits them alike; medians and
+their ratios are reported. The C twin (``flexilc/sim/kernel_c.c``) is compiled with the
+system C compiler at -O2 when one is available. The third is the compiled kernel with the loop's
+reference sampled at every step of the grid and read back as ``reference=table`` reads a file
+(:func:`flexilc.reference.spline.spline`: the quintic spline's polynomials, one interval per sample),
+so ``table_ratio`` is what a sampled reference costs against the closed-form one.
 """
 
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import shutil
 import subprocess
 import tempfile
@@ -18,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from flexilc.errors import DivergenceError
+from flexilc.reference.spline import spline
 from flexilc.sim import ClosedLoop
 
 C_SOURCE = Path(__file__).parents[1] / "sim" / "kernel_c.c"
@@ -52,8 +57,14 @@ def trial_ms(loop: ClosedLoop, repeats: int = 20) -> float:
     return round(1e3 * float(np.median(times)), 4)
 
 
+def table_loop(loop: ClosedLoop) -> ClosedLoop:
+    """``loop`` with its reference replaced by the quintic spline through its samples q_d(t_k) on the grid."""
+    return dataclasses.replace(loop, reference=spline(loop.grid.t, loop.reference.sample(loop.grid.t)[0]))
+
+
 def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
-    """Median wall time of one trial, ms, for the compiled kernel and its C twin."""
+    """Median wall time of one trial, ms, for the compiled kernel, its C twin and the kernel on
+    :func:`table_loop` (``table_trial_ms``, ``table_ratio`` to ``trial_ms``)."""
     N, n = loop.grid.n_samples, loop.n_joints
     x0, v = loop.initial_state(), np.zeros((N, n))
     t0 = time.perf_counter()
@@ -78,16 +89,23 @@ def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
             result["c_max_abs_diff"] = float(np.abs(X - first.x).max())
         elif dll is not None:
             why = "the C twin covers the two-link plant only"
-        kernel_times, c_times = [], []
+        table = table_loop(loop)
+        table.simulate(x0, v)  # compiled (or loaded) before the timing
+        kernel_times, c_times, table_times = [], [], []
         for _ in range(repeats):
             t0 = time.perf_counter()
             loop.simulate(x0, v)
             kernel_times.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            table.simulate(x0, v)
+            table_times.append(time.perf_counter() - t0)
             if c_call is not None:
                 t0 = time.perf_counter()
                 c_call()
                 c_times.append(time.perf_counter() - t0)
     result["trial_ms"] = round(1e3 * float(np.median(kernel_times)), 4)
+    result["table_trial_ms"] = round(1e3 * float(np.median(table_times)), 4)
+    result["table_ratio"] = round(result["table_trial_ms"] / result["trial_ms"], 3)
     if c_times:
         result["c_trial_ms"] = round(1e3 * float(np.median(c_times)), 4)
         result["ratio_to_c"] = round(result["trial_ms"] / result["c_trial_ms"], 3)

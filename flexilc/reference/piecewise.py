@@ -9,8 +9,9 @@ On the breakpoints x_0 < x_1 < … < x_m (s), shared by the joints, joint i foll
 (highest power first, as :class:`scipy.interpolate.PPoly`), and dq_d, ddq_d are the analytic derivatives,
 all three evaluated by one Horner pass. Before x_0 it holds q_d(x_0), from x_m on it holds q_d(x_m), both at
 rest (dq_d = ddq_d = 0): a move is as smooth there as it is at rest at its ends. The compiled
-:func:`evaluate` finds the interval by a uniform-grid guess, exact for a table sampled at a constant
-rate, and a binary search when the guess misses.
+:func:`evaluate` (degree ≤ 7) finds the interval by a uniform-grid guess (exact for a table sampled at a constant rate),
+up to four steps to a neighbour (a spline's not-a-knot ends shift its knots by two), and a binary search
+when that misses too (uneven breaks).
 """
 
 from __future__ import annotations
@@ -23,14 +24,18 @@ from flexilc.errors import ConfigError
 from flexilc.jit import njit_cached
 from flexilc.reference.base import Reference
 
+#: Coefficients per polynomial in the kernel: degree ≤ 7 (a septic), lower degrees padded with leading zeros.
+#: A constant, so that numba unrolls the Horner loop (a loop over a runtime degree costs twice the time).
+ORDER = 8
+
 
 @njit_cached(inline="always", error_model="numpy")
 def evaluate(p, t, qd, dqd, ddqd):
     """Write q_d(t), dq_d(t), ddq_d(t) (rad, rad/s, rad/s²; each shape (n,)) of the packed polynomials
-    ``p`` = (m, d + 1, x_0 … x_m, c) with c of shape (m, n, d + 1) flattened (see
+    ``p`` = (m, m / (x_m − x_0), x_0 … x_m, c) with c of shape (m, n, 8) flattened (see
     :meth:`PiecewisePolynomial.kernel_params`)."""
     n = qd.shape[0]
-    m, order = int(p[0]), int(p[1])
+    m = int(p[0])
     x0, xm = p[2], p[2 + m]
     held = t < x0 or t >= xm
     if t < x0:
@@ -38,7 +43,14 @@ def evaluate(p, t, qd, dqd, ddqd):
     elif t >= xm:
         k, s = m - 1, xm - p[1 + m]
     else:
-        k = min(int((t - x0) / (xm - x0) * m), m - 1)
+        k = min(int((t - x0) * p[1]), m - 1)  # exact on uniform breaks, a few off near a spline's ends
+        for _ in range(4):
+            if t < p[2 + k]:
+                k -= 1
+            elif t >= p[3 + k]:
+                k += 1
+            else:
+                break
         if not (p[2 + k] <= t < p[3 + k]):
             lo, hi = 0, m
             while hi - lo > 1:
@@ -49,11 +61,11 @@ def evaluate(p, t, qd, dqd, ddqd):
                     hi = mid
             k = lo
         s = t - p[2 + k]
-    base = 3 + m + k * n * order
+    base = 3 + m + k * n * ORDER
     for i in range(n):
-        c = base + i * order
+        c = base + i * ORDER
         q, dq, ddq = p[c], 0.0, 0.0
-        for r in range(1, order):
+        for r in range(1, ORDER):
             ddq = ddq * s + dq
             dq = dq * s + q
             q = q * s + p[c + r]
@@ -71,7 +83,7 @@ class PiecewisePolynomial(Reference):
     breaks : ndarray
         x_0 < … < x_m, s, shape (m + 1,); the move ends at ``t_end`` = x_m.
     coeffs : ndarray
-        c_{k,r,i}: interval k, power d − r of (t − x_k), joint i; shape (m, d + 1, n) (rad/s^(d−r)).
+        c_{k,r,i}: interval k, power d − r of (t − x_k), joint i; shape (m, d + 1, n) (rad/s^(d−r)), d ≤ 7.
     """
 
     breaks: np.ndarray
@@ -83,9 +95,10 @@ class PiecewisePolynomial(Reference):
     def __post_init__(self):
         breaks = np.ascontiguousarray(self.breaks, dtype=np.float64)
         coeffs = np.ascontiguousarray(self.coeffs, dtype=np.float64)
-        if breaks.ndim != 1 or coeffs.ndim != 3 or coeffs.shape[0] != breaks.size - 1 or breaks.size < 2:
+        if (breaks.ndim != 1 or coeffs.ndim != 3 or coeffs.shape[0] != breaks.size - 1 or breaks.size < 2
+                or not 1 <= coeffs.shape[1] <= ORDER):
             raise ConfigError(f"reference: a piecewise polynomial needs m + 1 ≥ 2 breakpoints and (m, d + 1, n) "
-                              f"coefficients, got {breaks.shape} and {coeffs.shape}")
+                              f"coefficients, d ≤ {ORDER - 1}, got {breaks.shape} and {coeffs.shape}")
         if not np.all(np.diff(breaks) > 0) or not np.all(np.isfinite(coeffs)):
             raise ConfigError("reference: the breakpoints must increase and the coefficients be finite")
         object.__setattr__(self, "breaks", breaks)
@@ -101,9 +114,11 @@ class PiecewisePolynomial(Reference):
         return float(self.breaks[-1])
 
     def kernel_params(self) -> np.ndarray:
-        """Packed for :func:`evaluate`: (m, d + 1, x_0 … x_m, c as (m, n, d + 1) in C order), shape (3 + m + m n (d + 1),)."""
-        m, order = self.coeffs.shape[:2]
-        return np.concatenate([[m, order], self.breaks, self.coeffs.transpose(0, 2, 1).ravel()])
+        """Packed for :func:`evaluate`: (m, m / (x_m − x_0), x_0 … x_m, c as (m, n, 8) in C order, each polynomial
+        padded to degree 7 with leading zeros), shape (3 + m + 8 m n,)."""
+        m, order, n = self.coeffs.shape
+        padded = np.concatenate([np.zeros((m, ORDER - order, n)), self.coeffs], axis=1)
+        return np.concatenate([[m, m / (self.breaks[-1] - self.breaks[0])], self.breaks, padded.transpose(0, 2, 1).ravel()])
 
 
 def from_derivatives(breaks: np.ndarray, derivatives: np.ndarray) -> PiecewisePolynomial:

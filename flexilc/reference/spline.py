@@ -23,7 +23,7 @@ DEGREE = 5
 
 def spline(t: np.ndarray, q: np.ndarray, ends: tuple[np.ndarray, np.ndarray] | None = None) -> PiecewisePolynomial:
     """The quintic spline through the samples ``q`` (rad, shape (N, n)) at the increasing times ``t``
-    (s, shape (N,), N ≥ 6), as polynomials between its knots.
+    (s, shape (N,), N ≥ 6), as one polynomial per interval between samples.
 
     Parameters
     ----------
@@ -33,7 +33,7 @@ def spline(t: np.ndarray, q: np.ndarray, ends: tuple[np.ndarray, np.ndarray] | N
     """
     bc = None if ends is None else ([(1, ends[0][0]), (2, ends[1][0])], [(1, ends[0][-1]), (2, ends[1][-1])])
     curve = make_interp_spline(t, q, k=DEGREE, bc_type=bc, axis=0)
-    knots = np.unique(curve.t)
-    left = knots[:-1]
-    derivatives = np.stack([curve(left, nu=r) for r in range(DEGREE + 1)], axis=1)
-    return from_derivatives(knots, derivatives)
+    # Its knots are samples (not-a-knot leaves out the two next to each end): one polynomial per sample
+    # interval, so that the breaks of a constant-rate table are uniform and the kernel's grid guess exact.
+    derivatives = np.stack([curve(t[:-1], nu=r) for r in range(DEGREE + 1)], axis=1)
+    return from_derivatives(t, derivatives)

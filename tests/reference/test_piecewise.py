@@ -56,12 +56,14 @@ def test_from_derivatives_puts_taylor_coefficients_at_each_left_end(rng):
 def test_kernel_params_pack_the_sizes_breaks_and_coefficients_per_joint(rng):
     ref = polynomials(rng, [0.0, 1.0, 2.0], degree=3, n=2)
     p = ref.kernel_params()
-    assert p[:2].tolist() == [2, 4] and p[2:5].tolist() == [0.0, 1.0, 2.0] and p.size == 5 + 2 * 2 * 4
-    np.testing.assert_array_equal(p[5:9], ref.coeffs[0, :, 0])  # interval 0, joint 1, highest power first
+    assert p[:2].tolist() == [2, 1.0] and p[2:5].tolist() == [0.0, 1.0, 2.0] and p.size == 5 + 2 * 2 * 8
+    np.testing.assert_array_equal(p[5:13], np.r_[np.zeros(4), ref.coeffs[0, :, 0]])  # interval 0, joint 1, padded to degree 7
+    np.testing.assert_array_equal(p[13:21], np.r_[np.zeros(4), ref.coeffs[0, :, 1]])
     assert ref.t_end == 2.0 and ref.n_joints == 2
 
 
-@pytest.mark.parametrize("breaks,shape", [([0.0, 1.0, 1.0], (2, 2, 1)), ([0.0], (0, 2, 1)), ([0.0, 1.0], (2, 2, 1))])
+@pytest.mark.parametrize("breaks,shape", [([0.0, 1.0, 1.0], (2, 2, 1)), ([0.0], (0, 2, 1)), ([0.0, 1.0], (2, 2, 1)),
+                                          ([0.0, 1.0], (1, 9, 1))])
 def test_breaks_that_do_not_increase_or_do_not_fit_the_coefficients_are_refused(breaks, shape):
     with pytest.raises(ConfigError, match="reference: "):
         PiecewisePolynomial(np.array(breaks), np.ones(shape))
