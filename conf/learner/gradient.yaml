@@ -9,4 +9,5 @@ w_e: [1.0]             # 1/rad², one for every joint or one per joint
 beta: null             # step; null = exact line search on the model
 linearize: every_trial # or: once
 gain: 1.0
+constraints: auto      # under plant.u_max: auto/on = v clipped to the predicted torque room, off = the drive alone saturates
 q_filter: {cutoff_hz: null, order: 2}

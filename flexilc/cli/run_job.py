@@ -52,6 +52,10 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ou
             record.fail(f"{type(exc).__name__}: {exc}")
             raise
     info = record.final
+    notes = outcome.learner_notes
+    if notes:  # one line; run.json's learner_notes has them all
+        more = f" (and {len(notes) - 1} more, see run.json learner_notes)" if len(notes) > 1 else ""
+        print(f"flexilc: warning: learner: {notes[0]}{more}", file=sys.stderr)
     if outcome.status == INTERRUPTED:
         raise Interrupted(f"{stop.name}: stopped after {info['trials_completed']} of {exp.trials} trials, "
                           f"which are written to {out_dir}")

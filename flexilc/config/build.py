@@ -27,6 +27,7 @@ from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANT
 from flexilc.config.schema import Config
 from flexilc.errors import ConfigError
 from flexilc.learners import ErrorSignal, GradientILC, HigherOrderILC, Learner, NormOptimalILC, ZeroPhaseLowPass
+from flexilc.learners.limits import check_constraints
 from flexilc.run.memory import STREAMED_TRIALS, budget_bytes, check_memory, run_estimate
 from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop, TimeGrid
@@ -210,11 +211,14 @@ def _q_filter(qf: dict, grid: TimeGrid) -> ZeroPhaseLowPass | None:
     return None if qf["cutoff_hz"] is None else ZeroPhaseLowPass(qf["cutoff_hz"], qf["order"], grid.dt)
 
 
-def higher_order(model: ClosedLoop, order: int, A: list, B: list, error: dict, q_filter: dict, lead: int) -> HigherOrderILC:
+def higher_order(model: ClosedLoop, order: int, A: list, B: list, error: dict, q_filter: dict, lead: int,
+                 constraints: str = "auto") -> HigherOrderILC:
     """The eq. 7 law of ``learner.kind=higher_order`` (:class:`flexilc.config.options.HigherOrderLearner`)
     on the nominal closed loop ``model``: ``A`` and ``B`` as (order, n) gains, ``error`` {q, dq, ddq}
-    weights, ``q_filter`` {cutoff_hz (Hz or None), order}, ``lead`` (samples)."""
+    weights, ``q_filter`` {cutoff_hz (Hz or None), order}, ``lead`` (samples), ``constraints``
+    (:func:`flexilc.learners.limits.check_constraints`)."""
     n, grid = model.n_joints, model.grid
+    check_constraints(constraints, model.limited)
     if order < 1:
         raise ConfigError(f"learner.order must be ≥ 1, got {order}")
     try:
@@ -227,21 +231,23 @@ def higher_order(model: ClosedLoop, order: int, A: list, B: list, error: dict, q
     if not 0 <= lead < grid.n_samples:
         raise ConfigError(f"learner.lead must be in [0, {grid.n_samples}) samples, got {lead}")
     return HigherOrderILC(A=A_rows, B=B_rows, error=ErrorSignal(error["q"], error["dq"], error["ddq"]),
-                          q_filter=_q_filter(q_filter, grid), lead=lead)
+                          q_filter=_q_filter(q_filter, grid), lead=lead, constraints=constraints)
 
 
-def norm_optimal(model: ClosedLoop, q_filter: dict, w_e: list, w_dv: list, linearize: str, gain: float) -> NormOptimalILC:
+def norm_optimal(model: ClosedLoop, q_filter: dict, w_e: list, w_dv: list, linearize: str, gain: float,
+                 constraints: str = "auto") -> NormOptimalILC:
     """The law of ``learner.kind=norm_optimal`` (:class:`flexilc.config.options.NormOptimalLearner`):
     :class:`~flexilc.learners.NormOptimalILC` on ``model``, ``q_filter`` as for :func:`higher_order`."""
     return NormOptimalILC(model=model, w_e=w_e, linearize=linearize, gain=gain, q_filter=_q_filter(q_filter, model.grid),
-                          w_dv=w_dv)
+                          w_dv=w_dv, constraints=constraints)
 
 
-def gradient(model: ClosedLoop, q_filter: dict, w_e: list, beta: float | None, linearize: str, gain: float) -> GradientILC:
+def gradient(model: ClosedLoop, q_filter: dict, w_e: list, beta: float | None, linearize: str, gain: float,
+             constraints: str = "auto") -> GradientILC:
     """The law of ``learner.kind=gradient`` (:class:`flexilc.config.options.GradientLearner`):
     :class:`~flexilc.learners.GradientILC` on ``model``, ``q_filter`` as for :func:`higher_order`."""
     return GradientILC(model=model, w_e=w_e, linearize=linearize, gain=gain, q_filter=_q_filter(q_filter, model.grid),
-                       beta=beta)
+                       beta=beta, constraints=constraints)
 
 
 def build_learner(cfg, model: ClosedLoop) -> tuple[Learner, str | None]:

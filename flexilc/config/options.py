@@ -173,7 +173,8 @@ class LearnerOption(Option):
 class HigherOrderLearner(LearnerOption):
     """``kind: higher_order``, eq. 7 (:func:`flexilc.config.build.higher_order`): ``order`` p, ``A`` and
     ``B`` (p entries, each a number for every joint or one per joint), the ``error`` channel, a Q-filter
-    on v and a ``lead`` in samples."""
+    on v, a ``lead`` in samples and ``constraints`` (``auto``/``on``: under torque limits the driver clips v
+    so the predicted torque stays within them; ``off``: the drive alone saturates; flexilc.learners.limits)."""
 
     target = "flexilc.config.build.higher_order"
     kind: str = "higher_order"
@@ -183,13 +184,15 @@ class HigherOrderLearner(LearnerOption):
     error: ErrorConfig = field(default_factory=ErrorConfig)
     q_filter: QFilterConfig = field(default_factory=QFilterConfig)
     lead: int = 0
+    constraints: str = "auto"
 
 
 @dataclass
 class NormOptimalLearner(LearnerOption):
     """``kind: norm_optimal`` (:func:`flexilc.config.build.norm_optimal`): a Q-filter on the input change,
     ``w_e`` (1/rad² per joint), ``w_dv`` (1/(N·m)² per joint), ``linearize`` (``every_trial`` or
-    ``once``), ``gain`` in (0, 1]."""
+    ``once``), ``gain`` in (0, 1], ``constraints`` (``auto``: on when the plant has ``u_max``; ``on``; ``off``):
+    the constrained update, a QP on the linearised model (flexilc.learners.constrained)."""
 
     target = "flexilc.config.build.norm_optimal"
     kind: str = "norm_optimal"
@@ -198,12 +201,13 @@ class NormOptimalLearner(LearnerOption):
     w_dv: list[float] = field(default_factory=lambda: [1e-8])
     linearize: str = "every_trial"
     gain: float = 1.0
+    constraints: str = "auto"
 
 
 @dataclass
 class GradientLearner(LearnerOption):
     """``kind: gradient`` (:func:`flexilc.config.build.gradient`): as norm_optimal, with the step ``beta``
-    (null: exact line search) instead of ``w_dv``."""
+    (null: exact line search) instead of ``w_dv``; ``constraints`` as for higher_order (the driver's clip)."""
 
     target = "flexilc.config.build.gradient"
     kind: str = "gradient"
@@ -212,6 +216,7 @@ class GradientLearner(LearnerOption):
     beta: float | None = None
     linearize: str = "every_trial"
     gain: float = 1.0
+    constraints: str = "auto"
 
 
 @dataclass

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexilc.errors import ConfigError
+from flexilc.learners.limits import CLIP, DRIVE, check_constraints
 from flexilc.learners.q_filter import ZeroPhaseLowPass
 
 
@@ -84,6 +85,9 @@ class HigherOrderILC:
         Optional zero-phase low-pass on the update.
     lead : int
         Time shift of ε in samples (≥ 0).
+    constraints : str
+        ``auto``/``on``: under torque limits the driver clips v (:data:`flexilc.learners.limits.CLIP`);
+        ``off``: the drive alone saturates (:data:`~flexilc.learners.limits.DRIVE`).
     """
 
     A: np.ndarray
@@ -91,6 +95,7 @@ class HigherOrderILC:
     error: ErrorSignal
     q_filter: ZeroPhaseLowPass | None = None
     lead: int = 0
+    constraints: str = "auto"
 
     def __post_init__(self):
         A, B = np.atleast_2d(np.asarray(self.A, float)), np.atleast_2d(np.asarray(self.B, float))
@@ -98,10 +103,16 @@ class HigherOrderILC:
             raise ConfigError(f"learner: A and B must have the same shape (order × joints), got {A.shape} and {B.shape}")
         if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))):
             raise ConfigError("learner: A and B must be finite")
+        check_constraints(self.constraints)
         if self.lead < 0:
             raise ConfigError(f"learner.lead must be ≥ 0 samples, got {self.lead}")
         object.__setattr__(self, "A", A)
         object.__setattr__(self, "B", B)
+
+    @property
+    def limit_rule(self) -> str:
+        """Who keeps the torque within the limits (:mod:`flexilc.learners.limits`): the driver's clip, or none (``off``)."""
+        return DRIVE if self.constraints == "off" else CLIP
 
     @property
     def order(self) -> int:

@@ -8,6 +8,7 @@ import numpy as np
 
 from flexilc.errors import LearnerError
 from flexilc.learners import Learner
+from flexilc.learners.limits import CLIP, clip_input, limit_rule
 from flexilc.run.history import History
 from flexilc.run.outcome import INTERRUPTED, Outcome
 from flexilc.run.scenario import Scenario
@@ -62,6 +63,14 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
     reference : ndarray, shape (3, N, n), optional
         The reference on the grid, :func:`sample_reference` (sampled here when not given); every
         yielded History carries it.
+
+    Notes
+    -----
+    Under torque limits (``loop.limited``) a learner whose rule is the clip (:func:`flexilc.learners.limits.limit_rule`)
+    has its v_{k+1} clipped so that the commanded torque predicted from trial k, (u_k − v_k) + v_{k+1},
+    stays within ±u_max (:func:`~flexilc.learners.limits.clip_input`); the clipped v is the one the
+    next trial runs and the learner remembers (no wind-up). A learner's ``note`` after an update
+    (a constrained update that fell back, say) goes into ``outcome.learner_notes`` with the trial.
     """
     outcome = Outcome() if outcome is None else outcome
     rng = np.random.default_rng(seed)
@@ -72,6 +81,7 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
     inputs: list[np.ndarray] = []  # v_k, v_{k-1}, ... most recent first, at most p
     measured: list[np.ndarray] = []
     v = np.zeros((grid.n_samples, n))
+    clip = loop.limited and limit_rule(learner) == CLIP
     for k in range(1, trials + 1):
         if should_stop is not None and should_stop():
             outcome.status = INTERRUPTED
@@ -92,10 +102,13 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
         del inputs[learner.order:], measured[learner.order:]
         if k < trials:
             try:
-                v = learner.next_input(inputs, measured)
+                v_next = learner.next_input(inputs, measured)
             except LearnerError as exc:
                 outcome.diverge(k + 1, 0.0, f"the learner could not compute the input of trial {k + 1}: {exc}")
                 return
+            if getattr(learner, "note", None):
+                outcome.learner_notes.append(f"trial {k + 1}: {learner.note}")
+            v = clip_input(v_next, result.u - v, loop.u_max) if clip else v_next
 
 
 def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,

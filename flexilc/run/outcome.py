@@ -10,7 +10,7 @@ and :func:`status_reason`, the words for why a run is not complete (``flexilc fi
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 from flexilc.errors import DivergenceError
 
@@ -42,12 +42,15 @@ class Outcome:
         Time of its first inadmissible sample, s (0 when the learner could not compute its input).
     diverged_reason : str or None
         What was seen: a non-finite state, a link angle beyond the bound, the learner's error.
+    learner_notes : list of str
+        What the learner reported on the way, each "trial <k>: …" (a constrained update that fell back).
     """
 
     status: str = COMPLETE
     diverged_trial: int | None = None
     diverged_t: float | None = None
     diverged_reason: str | None = None
+    learner_notes: list[str] = field(default_factory=list)
 
     def diverge(self, trial: int, t: float, reason: str) -> None:
         """End the run as diverged in ``trial`` (1-based) at ``t`` (s), for ``reason``."""

@@ -64,3 +64,54 @@ def test_a_learner_whose_model_diverges_ends_the_run_as_diverged():
     h = run_trials(loose, learner, s.scenario, 3, 0)
     assert h.status == "diverged" and h.n_trials == 1 and h.diverged_trial == 2
     assert "learner could not compute the input of trial 2" in h.diverged_reason
+
+
+def _limited(*overrides):
+    """The paper's arm with 8 N·m drives (the feedback alone needs 12.7 / 11.1 N·m), one second long."""
+    s = setup_for("plant.u_max=[8,8]", "sim.T=1.0", *overrides)
+    return s, run_trials(s.loop, s.learner, s.scenario, 3, 0)
+
+
+def test_the_clip_keeps_the_predicted_torque_within_the_limits_without_wind_up():
+    s, h = _limited("learner=first_order")
+    u_max = s.loop.u_max
+    assert np.abs(h.u[0]).max() > 12  # trial 1, v = 0: the feedback alone is beyond the limit
+    for k in (1, 2):  # v_{k+1} = clip(v_k + B e_ddq,k) against trial k's feedback torque u_k − v_k
+        law = h.v[k - 1] + 0.5 * h.errors[k - 1, 2]  # eq. 7 on the stored (clipped) v_k: no wind-up
+        feedback = h.u[k - 1] - h.v[k - 1]
+        np.testing.assert_array_equal(h.v[k], np.clip(law, -u_max - feedback, u_max - feedback))
+        assert np.any(h.v[k] != law)  # the clip did act
+        assert np.all(np.abs(feedback + h.v[k]) <= u_max + 1e-9)
+
+
+def test_constraints_off_leaves_v_to_the_law_and_the_drive():
+    s, h = _limited("learner=first_order", "learner.constraints=off")
+    np.testing.assert_array_equal(h.v[1], 0.5 * h.errors[0, 2])
+    np.testing.assert_array_equal(h.v[2], h.v[1] + 0.5 * h.errors[1, 2])
+
+
+def test_an_unsolved_constrained_update_falls_back_to_the_clip_and_says_so(tmp_path, monkeypatch, capsys):
+    import json
+
+    from flexilc.cli.run_job import execute
+    from flexilc.config.compose import compose_config
+    from flexilc.learners.constrained import TorqueQP
+
+    solve = TorqueQP.solve
+
+    def one_iteration(self, model, e, u):  # forces the case: the active set cannot settle in one iteration
+        self.max_iter = 1
+        return solve(self, model, e, u)
+    monkeypatch.setattr(TorqueQP, "solve", one_iteration)
+    s, h = _limited("learner=norm_optimal")
+    off = NormOptimalILC(model=s.nominal, w_e=[1.0], w_dv=[1e-8], constraints="off")
+    unconstrained = off.next_input([h.v[0]], [h.errors[0]])
+    feedback = h.u[0] - h.v[0]  # nominal: the model's commanded torque is the plant's
+    np.testing.assert_allclose(h.v[1], np.clip(unconstrained, -8 - feedback, 8 - feedback), atol=1e-9)
+    cfg = compose_config(["learner=norm_optimal", "plant.u_max=[8,8]", "sim.T=1.0", "trials=2", "output.rerun=false"])
+    execute(cfg, tmp_path / "run")
+    notes = json.loads((tmp_path / "run" / "run.json").read_text())["learner_notes"]
+    assert notes == ["trial 2: the constrained update's QP was not solved (the active set did not settle in 1 iterations); "
+                     "the input is the clipped unconstrained update"]
+    warned = [line for line in capsys.readouterr().err.splitlines() if "learner:" in line]
+    assert warned == [f"flexilc: warning: learner: {notes[0]}"]

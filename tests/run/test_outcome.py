@@ -23,6 +23,7 @@ def test_each_status_has_its_words(info, reason):
 
 def test_an_outcome_is_what_run_json_and_the_exit_say():
     outcome = Outcome()
-    assert outcome.fields() == {"status": "complete", "diverged_trial": None, "diverged_t": None, "diverged_reason": None}
+    assert outcome.fields() == {"status": "complete", "diverged_trial": None, "diverged_t": None, "diverged_reason": None,
+                              "learner_notes": []}
     outcome.diverge(2, 0.0, "the learner could not compute the input of trial 2: singular")
     assert status_reason(outcome.fields()) == str(DivergenceError(2, 0.0, outcome.diverged_reason))
