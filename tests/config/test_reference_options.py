@@ -8,7 +8,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from flexilc.config import options
-from flexilc.config.build import check_run
+from flexilc.config.build import build_reference, check_run
 from flexilc.config.compose import compose_config
 from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
@@ -75,3 +75,21 @@ def test_the_options_angle_and_motion_keys_are_their_keys():
         assert set(option.angle_keys) <= set(option.keys()) and option.motion_key in option.keys()
         group = {f.name for f in dataclasses.fields(options.GROUP_SCHEMAS["reference"])}
         assert {f.name for f in dataclasses.fields(option)} <= group
+
+
+def test_the_ur5_waypoint_presets_samples_respect_every_limit():
+    """Must-show 4's first part, on the preset's own reference (no arm needed to build it): at the 1 ms samples
+    |dq| ≤ v_max, |ddq| ≤ a_max and |Δddq / Δt| ≤ j_max on all six joints, and the velocity and acceleration
+    bounds are reached (to 1 %) by some joint: the legs are as short as the limits allow (the jerk peaks at 662
+    of 1500 rad/s³)."""
+    cfg = compose_config(["experiment=urdf_ur5_waypoints"])
+    reference, warning = build_reference(cfg.reference, 6, cfg.sim.T)
+    assert warning is None and len(cfg.reference.waypoints) >= 3 and reference.t_end <= cfg.sim.T
+    t = np.arange(0.0, cfg.sim.T + 1e-9, cfg.sim.dt)
+    q, dq, ddq = reference.sample(t)
+    jerk = np.diff(ddq, axis=0) / cfg.sim.dt
+    for signal, key in ((dq, "v_max"), (ddq, "a_max"), (jerk, "j_max")):
+        limit = np.broadcast_to(np.asarray(cfg.reference[key], dtype=float), (6,))
+        peak = np.max(np.abs(signal), axis=0)
+        assert np.all(peak <= limit * (1 + 1e-9)) and (key == "j_max" or np.max(peak / limit) > 0.99), key
+    np.testing.assert_allclose(q[-1], cfg.reference.waypoints[-1], atol=1e-12)
