@@ -115,3 +115,11 @@ def test_learner_constraints_errors_name_the_value(learner):
         setup_for(f"learner={learner}", "learner.constraints=maybe", "plant.u_max=[30,30]")
     with pytest.raises(ConfigError, match=r"learner.constraints=on but the plant has no torque limit \(set plant.u_max"):
         setup_for(f"learner={learner}", "learner.constraints=on")
+
+
+def test_the_limits_preset_is_the_paper_arm_at_30_nm_with_the_constrained_learner():
+    exp = setup_for("experiment=limits_paper_arm")
+    np.testing.assert_array_equal(exp.loop.u_max, [30.0, 30.0])
+    np.testing.assert_array_equal(exp.nominal.u_max, [30.0, 30.0])
+    assert exp.learner.limit_rule == OWN and exp.trials == 10 and exp.scenario.name == "nominal"
+    assert setup_for("experiment=limits_paper_arm", "learner.constraints=off").learner.limit_rule == "drive"
