@@ -102,12 +102,13 @@ class SepticMove(Reference):
 
 @pytest.fixture(scope="module")
 def conf(tmp_path_factory):
-    """A config directory of the test's own: plant/one_link.yaml and reference/septic.yaml."""
+    """A config directory of the test's own: plant/one_link.yaml and reference/outside_septic.yaml (named
+    apart from the shipped reference=septic, which a same-named file here would not override)."""
     root = tmp_path_factory.mktemp("conf")
     (root / "plant").mkdir()
     (root / "plant" / "one_link.yaml").write_text(f"_target_: {__name__}.OneLinkArm\nm: 0.5\nL: 1.0\nJ: 5.0\nK: 1000.0\n")
     (root / "reference").mkdir()
-    (root / "reference" / "septic.yaml").write_text(
+    (root / "reference" / "outside_septic.yaml").write_text(
         f"_target_: {__name__}.SepticMove\nq0: [-1.57, 2.967]\nq_final: [0.261, 0.8726]\nt_end: 2.5\n")
     return root
 
@@ -139,8 +140,8 @@ def test_an_outside_plant_runs_as_the_shipped_chain_of_the_same_physics(conf, tm
 def test_an_outside_reference_is_what_the_arm_follows(conf, tmp_path):
     """The septic move of this module (its own evaluate) on the paper's arm: trial 1's e_q = q_d − q, with
     q_d from the NumPy formula and q from scipy's integration of the same loop following that formula."""
-    errors = flexilc_run(conf, tmp_path / "septic", "reference=septic", "trials=1")
-    loop = Experiment.from_overrides(f"hydra.searchpath=[file://{conf}]", "reference=septic").nominal
+    errors = flexilc_run(conf, tmp_path / "septic", "reference=outside_septic", "trials=1")
+    loop = Experiment.from_overrides(f"hydra.searchpath=[file://{conf}]", "reference=outside_septic").nominal
     assert isinstance(loop.reference, SepticMove)
     t = loop.grid.t
     q0, q1 = (-1.57, 2.967), (0.261, 0.8726)
