@@ -28,6 +28,9 @@ from __future__ import annotations
 
 import numpy as np
 
+#: What a plant needs for the inverse dynamics (the shipped arms have them; a plug-in arm may not).
+NEEDS = ("mass_matrix", "bias", "gravity", "K", "J", "F1", "Fm")
+
 #: A step of τ between two samples counts as a jump when it is this many times the steps on either side ...
 JUMP_RATIO = 10.0
 #: ... and more than this fraction of max|τ| (so a held reference's rounding noise is none).
@@ -99,8 +102,14 @@ def feasibility(loop) -> dict:
         ``delta_tau`` N·m per joint, where exact tracking needs unbounded torque), and per joint in ``joints``:
         ``joint`` (1-based), ``u_max`` (N·m or None), ``peak_u`` (N·m, the largest needed |u| off the jumps),
         ``t_peak`` (s), ``excess`` (peak_u − u_max, N·m, or None), ``frac_beyond`` (fraction of the smooth
-        samples with |u| > u_max) and ``t_beyond`` ([first, last] time beyond, s, or None).
+        samples with |u| > u_max) and ``t_beyond`` ([first, last] time beyond, s, or None). For a plant
+        without what the inverse dynamics needs (:data:`NEEDS`), ``feasible`` None, ``method`` saying which
+        it lacks, and no jumps or joints: the check is left out, not the run.
     """
+    lacks = [name for name in NEEDS if not hasattr(loop.plant, name)]
+    if lacks:
+        return {"feasible": None, "jumps": [], "joints": [],
+                "method": f"not computed: the plant {type(loop.plant).__name__} has no {', '.join(lacks)} (inverse dynamics)"}
     t = loop.grid.t
     need = needed_torque(loop.plant, loop.reference, t)
     u, smooth = np.abs(need["u"]), need["smooth"]

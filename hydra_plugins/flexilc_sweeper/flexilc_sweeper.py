@@ -47,28 +47,10 @@ class FlexilcSweeper(BasicSweeper):
         from flexilc.cli.run_job import check_job  # the numeric core, imported only when a sweep is checked
         from flexilc.errors import ConfigError
 
-        loader = self.hydra_context.config_loader
-        parser = OverridesParser.create(config_loader=loader)
-        groups: dict[str, bool] = {}
-
-        def plain_value(o: Override) -> bool:
-            if o.type != OverrideType.CHANGE or o.package is not None or o.key_or_group.startswith("hydra."):
-                return False
-            if o.key_or_group not in groups:
-                groups[o.key_or_group] = bool(loader.get_group_options(o.key_or_group))
-            return not groups[o.key_or_group]
-
-        composed: dict[tuple, JobConfigs] = {}
+        composer = JobComposer(self.hydra_context.config_loader, self.config, keep_hydra=False)
         cache: dict = {}  # what check_job computes once per sweep (plants, RK4 step limits)
         for num, overrides in enumerate(jobs):
-            parsed = parser.parse_overrides(list(overrides))
-            choices = tuple(o.input_line for o in parsed if not plain_value(o))
-            if choices not in composed:
-                cfg = loader.load_sweep_config(master_config=self.config, sweep_overrides=list(choices))
-                with open_dict(cfg):
-                    del cfg["hydra"]  # a job's config, as the task function gets it
-                composed[choices] = JobConfigs(cfg)
-            cfg = composed[choices].job([o for o in parsed if plain_value(o)])
+            cfg, _ = composer.job(overrides)
             try:
                 check_job(cfg, cache)
             except ConfigError as exc:
@@ -82,6 +64,43 @@ class FlexilcSweeper(BasicSweeper):
                 from flexilc.apps.collect import sweep_report
                 for line in sweep_report(Path(self.config.hydra.sweep.dir)):
                     print(line, file=sys.stderr)
+
+
+class JobComposer:
+    """Each job's config from its overrides, composed once per distinct set of config-group choices.
+
+    A job's overrides split into choices (group options, additions, deletions, ``hydra.*`` keys: what
+    composition needs) and plain values (``seed=3``, ``learner.B=[0.4]``); the choices are composed with
+    the sweep's master config once (``loader.load_sweep_config``), the values applied to that config in
+    place (:class:`JobConfigs`). ``keep_hydra``: keep the ``hydra`` node (a launcher's job config) or drop
+    it (the task's config, for the checks).
+    """
+
+    def __init__(self, loader, master, keep_hydra: bool):
+        self.loader, self.master, self.keep_hydra = loader, master, keep_hydra
+        self.parser = OverridesParser.create(config_loader=loader)
+        self._groups: dict[str, bool] = {}
+        self._composed: dict[tuple, JobConfigs] = {}
+
+    def plain_value(self, o: Override) -> bool:
+        """Whether ``o`` sets a value (no group option, addition, deletion or ``hydra.*`` key)."""
+        if o.type != OverrideType.CHANGE or o.package is not None or o.key_or_group.startswith("hydra."):
+            return False
+        if o.key_or_group not in self._groups:
+            self._groups[o.key_or_group] = bool(self.loader.get_group_options(o.key_or_group))
+        return not self._groups[o.key_or_group]
+
+    def job(self, overrides: Sequence[str]) -> tuple[Any, list[Override]]:
+        """The config of the job with ``overrides`` (changed in place by the next call) and its parsed overrides."""
+        parsed = self.parser.parse_overrides(list(overrides))
+        choices = tuple(o.input_line for o in parsed if not self.plain_value(o))
+        if choices not in self._composed:
+            cfg = self.loader.load_sweep_config(master_config=self.master, sweep_overrides=list(choices))
+            if not self.keep_hydra:
+                with open_dict(cfg):
+                    del cfg["hydra"]  # a job's config, as the task function gets it
+            self._composed[choices] = JobConfigs(cfg)
+        return self._composed[choices].job([o for o in parsed if self.plain_value(o)]), parsed
 
 
 class JobConfigs:

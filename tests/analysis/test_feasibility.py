@@ -3,7 +3,7 @@ limits: analytic cases, a forward simulation of the torque found, and the report
 
 import json
 import subprocess
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -99,3 +99,28 @@ def test_twice_the_paper_speed_under_30_Nm_is_reported_by_analyze_and_at_the_sta
         assert report["feasible"] is False and [j["t_peak"] for j in report["joints"]] == [0.0, 0.0]
         assert report["joints"][0]["peak_u"] == pytest.approx(33.58, abs=0.01)
     assert json.loads((tmp_path / "run" / "run.json").read_text())["status"] == "complete"
+
+
+def test_a_plant_without_inverse_dynamics_is_not_checked_and_says_why():
+    """A plug-in arm need not give mass_matrix and bias: the report is 'not computed', naming what it lacks,
+    with no verdict and no warning, and the loop still runs."""
+    @dataclass(frozen=True)
+    class Bare:
+        inner: TwoLinkElastic
+        n_joints = 2
+        accel = TwoLinkElastic.accel
+        u_max = None
+
+        def kernel_params(self):
+            return self.inner.kernel_params()
+
+        def rest_state(self, q0):
+            return self.inner.rest_state(q0)
+
+    paper = TwoLinkElastic()
+    loop = loop_for(Bare(paper), CosineReference(q0=(-1.57, 2.967), amplitude=(0.916, -1.047), omega=1.26, t_end=2.5,
+                                                 q_final=(0.261, 0.8726)))
+    report = feasibility(loop)
+    assert report["feasible"] is None and report["joints"] == [] and warning(report) is None
+    assert report["method"].startswith("not computed: the plant Bare has no mass_matrix, bias, gravity, K, J, F1, Fm")
+    assert loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2))).ok

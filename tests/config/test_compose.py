@@ -5,17 +5,20 @@ import pytest
 from flexilc.cli.hydra_entry import one_line
 from flexilc.config.compose import CONFIG_DIR, compose_config
 from tests.helpers.experiments import setup_for
+from tests.helpers.motion import septic_table
 
 GROUPS = ("plant", "feedback", "learner", "scenario", "reference")
 
 
 @pytest.mark.parametrize("group", GROUPS)
-def test_every_group_option_builds(group):
+def test_every_group_option_builds(group, tmp_path):
     from flexilc.config.build import build_plant
     for path in sorted((Path(CONFIG_DIR) / group).glob("*.yaml")):
         if group == "plant":  # arms of other sizes need their own reference (their experiment presets give one)
             plant = build_plant(compose_config([f"plant={path.stem}"]).plant)
             assert plant.n_joints >= 1 and plant.rest_state([0.0] * plant.n_joints).shape == (4 * plant.n_joints,)
+        elif (group, path.stem) == ("reference", "table"):  # its file is the user's: a table of the septic move
+            setup_for("reference=table", f"reference.path={septic_table(tmp_path / 'move.parquet', 1e-3)}")
         else:
             setup_for(f"{group}={path.stem}")
 

@@ -1,6 +1,8 @@
 """Real 4-job sweeps through Hydra's launchers, merged by `flexilc collect`: one job diverges, the
 others complete, and every launcher gives the same numbers (jobs do not depend on process state)."""
 
+import json
+import re
 import subprocess
 
 import pandas as pd
@@ -46,23 +48,52 @@ def check(out, res):
     return jobs.set_index("job").final_max_abs_e_q
 
 
-def test_basic_launcher(tmp_path):
-    out, res = sweep(tmp_path)
-    check(out, res)
-    assert (out / "multirun.yaml").exists() and (out / "0_learner.B=-0.4-,learner=first_order,trials=5" / ".hydra").is_dir()
+@pytest.fixture(scope="module")
+def basic_sweep(tmp_path_factory):
+    out, res = sweep(tmp_path_factory.mktemp("basic"))
+    return out, check(out, res)
 
 
 @pytest.fixture(scope="module")
-def basic_result(tmp_path_factory):
-    out, res = sweep(tmp_path_factory.mktemp("basic"))
-    return check(out, res)
+def basic_result(basic_sweep):
+    return basic_sweep[1]
 
 
-@pytest.mark.parametrize("launcher", ["joblib", "submitit_local"])
+@pytest.fixture(scope="module")
+def basic_dir(basic_sweep):
+    return basic_sweep[0]
+
+
+def test_basic_launcher(basic_dir):
+    assert (basic_dir / "multirun.yaml").exists()
+    assert (basic_dir / "0_learner.B=-0.4-,learner=first_order,trials=5" / ".hydra").is_dir()
+
+
+@pytest.mark.parametrize("launcher", ["joblib", "submitit_local", "flexilc"])
 def test_parallel_launchers_give_the_basic_launchers_numbers(tmp_path, launcher, basic_result):
     out, res = sweep(tmp_path, f"hydra/launcher={launcher}")
     final = check(out, res)
     pd.testing.assert_series_equal(final, basic_result, check_exact=True)
+
+
+def test_flexilc_launcher_writes_the_basic_launchers_job_folders(tmp_path, basic_dir):
+    """Every file of every job as the basic launcher writes it: the .hydra snapshot (but the launcher's own
+    node and choice), run.json (but wall time and folder), summary.parquet's values; in 2 workers."""
+    out, res = sweep(tmp_path, "hydra/launcher=flexilc", "hydra.launcher.n_jobs=2")
+    check(out, res)
+    jobs = sorted(p.name for p in basic_dir.iterdir() if p.is_dir() and p.name != "collected")
+    assert sorted(p.name for p in out.iterdir() if p.is_dir() and p.name != "collected") == jobs and len(jobs) == 4
+    launcher = re.compile(r"^ +(_target_: hydra\S*Launcher|n_jobs: 2|- hydra/launcher=flexilc|- hydra.launcher.n_jobs=2|"
+                          r"hydra/launcher: (basic|flexilc))$")
+    for job in jobs:
+        for name in ("config.yaml", "overrides.yaml", "hydra.yaml"):
+            mine, basic = ([line for line in (root / job / ".hydra" / name).read_text().replace(str(root), "SWEEP").splitlines()
+                            if not launcher.match(line)] for root in (out, basic_dir))
+            assert mine == basic, (job, name)
+        mine, basic = (json.loads((root / job / "run.json").read_text().replace(str(root), "SWEEP")) for root in (out, basic_dir))
+        assert mine.pop("wall_time_s") > 0 and basic.pop("wall_time_s") > 0 and mine == basic
+        pd.testing.assert_frame_equal(pd.read_parquet(out / job / "summary.parquet"),
+                                      pd.read_parquet(basic_dir / job / "summary.parquet"), check_exact=True)
 
 
 def test_submitit_slurm_composes_its_job_settings(tmp_path):
