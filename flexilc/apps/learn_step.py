@@ -32,6 +32,7 @@ from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
 from flexilc.io.atomic import atomic_path
 from flexilc.io.measured import MeasuredTrial, read_log
+from flexilc.learners.limits import CLIP, OWN, clip_input, limit_rule
 from flexilc.run.driver import measured_errors
 from flexilc.run.history import History
 
@@ -225,6 +226,9 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
     v_next = learner.next_input(past_v, past_e)
     if not np.all(np.isfinite(v_next)):
         raise ConfigError(f"the learner's next input is not finite after trial {k}; nothing written")
+    limits = _limit_input(loop, learner, trial, v_next) if loop.limited else None
+    if limits is not None and limits["clipped"] is not None:
+        v_next = limits.pop("v")
 
     _begin(state, exp, opened)
     (state / MEASURED_DIR).mkdir(parents=True, exist_ok=True)
@@ -240,10 +244,26 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
              n_joints=n, samples=grid.n_samples, dt=grid.dt, last_input=str(out))
     record = {"measured_trial": k, "next_trial": k + 1, "learner": exp.keys["learner"], "data": str(data),
               "derived": list(trial.derived), "out": str(out), "state": str(state), "created": opened is None,
-              "summary": summary}
+              "summary": summary, **({"limits": limits} if limits is not None else {})}
     _write_outputs(out, out_bag, v_next, grid.t, record, joints, topic)
     _save_arrays(state / ISSUED_FILE, v=v_next, trial=np.int64(k + 1))  # last: the step is done
     return record
+
+
+def _limit_input(loop, learner, trial: MeasuredTrial, v_next: np.ndarray) -> dict:
+    """The driver's rule on a real arm (:mod:`flexilc.learners.limits`): under ``plant.u_max``, a learner whose rule
+    is the clip has its next input clipped so that the commanded torque predicted from the logged trial,
+    (u − v) + v_next, stays within ±u_max; that needs the log's commanded torque ``u``. Returns the record's
+    ``limits``: ``rule``, ``clipped`` (samples × joints changed, or None when the rule does not apply or the
+    log has no u, with ``why``) and, when clipped, ``v`` (the clipped input, taken out by the caller)."""
+    rule = limit_rule(learner)
+    if rule != CLIP:
+        return {"rule": rule, "clipped": None, "why": "the learner keeps the limits itself" if rule == OWN else
+                "learner.constraints=off: the drive alone clips"}
+    if not np.all(np.isfinite(trial.u)):
+        return {"rule": rule, "clipped": None, "why": "the log has no commanded torque u: the next input is not clipped"}
+    v = clip_input(v_next, trial.u - trial.v, loop.u_max)
+    return {"rule": rule, "clipped": int(np.count_nonzero(v != v_next)), "v": v}
 
 
 def _begin(state: Path, exp: Experiment, opened) -> None:

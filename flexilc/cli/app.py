@@ -182,6 +182,11 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial th
         derived = f" (derived from q: {', '.join(record['derived'])})" if record["derived"] else ""
         print(f"flexilc: {made}: trial {record['measured_trial']} measured, max|e_q| = [{m}] rad{derived}; "
               f"trial {record['next_trial']} input -> {out}{bag}, record {record_path(out)}")
+        limits = record.get("limits")
+        if limits and limits["rule"] == "clip":
+            print(f"flexilc: warning: {limits['why']}" if limits["clipped"] is None else
+                  f"flexilc: the next input is clipped to the torque limits at {limits['clipped']} samples × joints",
+                  file=sys.stderr if limits["clipped"] is None else sys.stdout)
 
 
 @app.command()

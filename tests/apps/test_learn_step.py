@@ -294,3 +294,27 @@ def test_a_directory_that_is_not_a_session_is_refused_and_an_older_state_says_so
                         "learner=first_order")
         assert code == 2 and "not a learn-step state (no session.json)" in err and extra in err, err
     assert (tmp_path / "other" / "notes.txt").read_text() == "mine" and not (tmp_path / "v.parquet").exists()
+
+
+def test_under_torque_limits_the_next_input_is_clipped_to_the_logged_feedback_torque(capsys, tmp_path):
+    """The driver's rule on a real arm: with plant.u_max, pd_q_first's v_2 is clipped so that the commanded torque
+    predicted from the log, (u_1 − v_1) + v_2, stays within ±u_max; a log without u says it cannot clip."""
+    limited = ["learner=pd_q_first", "plant.u_max=[12]", "trials=2", "output.rerun=false"]
+    loop = Experiment.from_overrides(*limited).loop
+    res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+    for with_u in (True, False):
+        state, out = tmp_path / f"state_{with_u}", tmp_path / f"v_{with_u}.parquet"
+        assert cli(capsys, "learn-step", "--state", state, "--out", out, *limited)[0] == 0
+        frame = log_frame(loop.grid.t, res.x[:, :2], np.zeros((loop.grid.n_samples, 2)), res.x[:, 2:4], res.ddq)
+        if with_u:
+            frame["u"] = res.u.ravel()
+        frame.to_parquet(log := tmp_path / f"trial_1_{with_u}.parquet")
+        code, err = cli(capsys, "learn-step", "--data", log, "--state", state, "--out", out, *limited)
+        assert code == 0, err
+        v_2 = pd.read_parquet(out).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
+        record = pd.read_json(out.with_suffix(".json"), typ="series")["limits"]
+        if with_u:
+            assert np.abs(res.u + v_2).max() <= 12.0 + 1e-9 and record["clipped"] > 0 and err == ""
+        else:
+            assert np.abs(res.u + v_2).max() > 12.0 and record["clipped"] is None
+            assert err.strip() == "flexilc: warning: the log has no commanded torque u: the next input is not clipped"
