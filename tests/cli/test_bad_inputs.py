@@ -68,10 +68,11 @@ def test_bad_run_inputs(capsys, tmp_path, overrides, words):
 
 WARN = [  # (overrides, the one warning line): the run completes (exit 0)
     (["learner=norm_optimal", "learner.B=[1]"],
-     "flexilc: warning: learner.kind=norm_optimal ignores learner.B (it reads q_filter, w_e, w_dv, linearize, gain)"),
+     "flexilc: warning: learner.kind=norm_optimal ignores learner.B (it reads q_filter, w_e, w_dv, linearize, gain, "
+     "constraints)"),
     (["learner=third_order", "learner.kind=gradient"],
      "flexilc: warning: learner.kind=gradient ignores learner.order, learner.A, learner.B (it reads q_filter, w_e, beta, "
-     "linearize, gain)"),
+     "linearize, gain, constraints)"),
 ]
 
 
