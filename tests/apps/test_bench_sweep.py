@@ -17,6 +17,7 @@ def folder_bytes(path):
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
 
 
+@pytest.mark.slow  # CI time: see pyproject's slow marker
 def test_sweep_bench_figures_measure_what_they_name(tmp_path):
     res = subprocess.run(["flexilc", "bench", "--sweep", "--seeds", "1"], capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, res.stderr

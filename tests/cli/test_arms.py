@@ -39,6 +39,7 @@ def test_planar_chain3_preset_halves_the_error_by_trial_10(tmp_path):
     assert len(first) == 3 and np.all(tenth <= 0.5 * first), (first, tenth)
 
 
+@pytest.mark.slow  # CI time: see pyproject's slow marker
 def test_urdf_ur5_preset_learns(tmp_path):
     pytest.importorskip("pinocchio", reason="the urdf extra is not installed")
     _, summary = run(tmp_path / "ur5", "experiment=urdf_ur5", "trials=3")

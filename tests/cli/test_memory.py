@@ -21,6 +21,7 @@ def peak_kib(*args) -> int:
     return int(res.stdout.split()[-1])
 
 
+@pytest.mark.slow  # CI time: see pyproject's slow marker
 def test_peak_memory_of_300_trials_is_within_a_quarter_of_30(tmp_path):
     few = peak_kib("learner=pd_q_first", "trials=30", f"hydra.run.dir={tmp_path / 'a'}")
     many = peak_kib("learner=pd_q_first", "trials=300", f"hydra.run.dir={tmp_path / 'b'}")

@@ -7,7 +7,7 @@ import pytest
 from flexilc.cli.reproduce import figures
 from flexilc.sim import ClosedLoop
 
-pytestmark = pytest.mark.e2e  # `flexilc reproduce` in a child process, 18 runs
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]  # `flexilc reproduce` in a child process, 18 runs (CI time: slow)
 
 
 def flexilc(*args, **kw):

@@ -196,6 +196,7 @@ def test_eq9_violation_is_a_warning_in_stderr_and_run_json(tmp_path):
     assert "eq. 9" in json.loads((out / "run.json").read_text())["warnings"][0]
 
 
+@pytest.mark.slow  # CI time: see pyproject's slow marker
 def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(tmp_path):
     """20 trials with noise cross a row-group boundary (16 trials); both files read back equal, bit for bit."""
     for name in ("a", "b"):

@@ -90,6 +90,7 @@ def test_every_view_of_the_default_blueprints_draws_data(tmp_path):
     assert dark_fraction(img, (right, y0, W, y1)) > 0.005  # the table of the jobs
 
 
+@pytest.mark.slow  # CI time: see pyproject's slow marker
 def test_the_check_fails_for_the_old_wildcard_filter(tmp_path, monkeypatch):
     """With the pre-fix filter `$origin/*/e_q` (no match in Rerun 0.41) the e_q views are empty."""
     def old_filter(name, origin, legend, extra=()):

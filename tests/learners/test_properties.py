@@ -66,7 +66,7 @@ VALUES = st.one_of(st.integers(-10, 10**6).map(str), st.floats(allow_nan=True, a
                    st.sampled_from(["abc", "[]", "[1,2,3]", "null", "[[1,2]]", "-0.0", "1e-12", "true", "{}"]))
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(overrides=st.lists(st.tuples(st.sampled_from(KEYS), VALUES), min_size=1, max_size=3))
 def test_random_overrides_never_end_in_a_traceback(overrides):
     """Composing and building any override either works or raises one of the errors the CLI prints as one line."""

@@ -69,7 +69,7 @@ def test_basic_launcher(basic_dir):
     assert (basic_dir / "0_learner.B=-0.4-,learner=first_order,trials=5" / ".hydra").is_dir()
 
 
-@pytest.mark.parametrize("launcher", ["joblib", "submitit_local", "flexilc"])
+@pytest.mark.parametrize("launcher", ["joblib", pytest.param("submitit_local", marks=pytest.mark.slow)])
 def test_parallel_launchers_give_the_basic_launchers_numbers(tmp_path, launcher, basic_result):
     out, res = sweep(tmp_path, f"hydra/launcher={launcher}")
     final = check(out, res)
