@@ -49,12 +49,14 @@ class FlexilcLauncher(Launcher):
         if not (n_jobs == -1 or n_jobs >= 1):
             raise ValueError(f"hydra.launcher.n_jobs must be -1 (one per core) or ≥ 1, got {n_jobs}")
         self.n_jobs = n_jobs
+        self._composer: JobComposer | None = None  # made on the first job this process runs (Launcher.run)
         self.config: DictConfig | None = None
         self.task_function: TaskFunction | None = None
         self.hydra_context: HydraContext | None = None
 
     def setup(self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig) -> None:
         self.config, self.hydra_context, self.task_function = config, hydra_context, task_function
+        self._composer = None  # a new sweep's master config: compose afresh
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
         setup_globals()
@@ -63,7 +65,6 @@ class FlexilcLauncher(Launcher):
         jobs = [(initial_job_idx + i, list(o)) for i, o in enumerate(job_overrides)]
         workers = min(os.cpu_count() or 1, len(jobs)) if self.n_jobs == -1 else min(self.n_jobs, len(jobs))
         global _LAUNCHER
-        self._composer = None
         if workers <= 1 or "forkserver" not in multiprocessing.get_all_start_methods():
             _LAUNCHER = self
             try:
@@ -132,7 +133,6 @@ def _worker(instances, hydra_context, task_function, config) -> None:
     register()
     _LAUNCHER = FlexilcLauncher()
     _LAUNCHER.setup(hydra_context=hydra_context, task_function=task_function, config=config)
-    _LAUNCHER._composer = None
 
     def request(signum, frame):
         StopRequest.signal = signum
