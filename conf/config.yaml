@@ -32,6 +32,14 @@ measured:              # how `flexilc learn-step` reads a measured trial of a re
     states: /joint_states  # q = position, dq = velocity, u = effort (where present)
     input: /flexilc/v      # the learning input applied, v = effort
 
+identify:              # `flexilc identify` (flexilc/apps/identify.py): the plant's parameters from measured trials
+  params: [K, J, F1, Fm]  # every joint's; or K2, F1_2 (joint 2); m, m2: masses (the two-link arm, a planar chain)
+  signals: {q: 1.0e-3}    # fitted signals (q, dq, ddq, u; measured ones only) -> the noise std each residual is divided by
+  offsets: true           # estimate each trial's start offset from q_d(0) (rad per joint) alongside
+  max_condition: 1.0e4    # refuse when the Jacobian, columns scaled to unit norm, is worse conditioned (or rank-deficient)
+  flag_interval: 0.1      # flag an estimate whose ±2σ half-width exceeds this fraction of it as poorly identified
+  max_nfev: 50            # the solver's budget of residual evaluations (each simulates every trial)
+
 output:
   rerun: true          # write run.rrd (Rerun recording) beside the Parquet files
   histories: all       # errors.parquet keeps: all (every trial), last (the last trial), summary (none; summary.parquet only)

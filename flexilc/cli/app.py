@@ -189,6 +189,30 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial th
                   file=sys.stderr if limits["clipped"] is None else sys.stdout)
 
 
+@app.command("identify", context_settings={"allow_extra_args": True, "ignore_unknown_options": True})
+def identify_cmd(ctx: typer.Context,
+                 data: list[Path] = typer.Option(None, help="A measured trial in learn-step's layout (.parquet, .csv or "
+                                                 "a ROS 2 bag); repeat it, or give several files after it."),
+                 out: Path = typer.Option(None, help="Write the estimates as a plant preset (.yaml; put it in "
+                                          "<dir>/plant/ and run with plant=<name> 'hydra.searchpath=[file://<dir>]')."),
+                 ) -> None:
+    """Estimate the plant's parameters (identify.params: K, J, F1, Fm) from measured trials, by least squares of
+    the simulated closed loop against the logs; the other arguments are config overrides, as for `run`."""
+    from flexilc.apps.identify import identify_logs, report_lines, split_data, usage
+    from flexilc.experiment.experiment import Experiment
+    logs, overrides = split_data(data, list(ctx.args))
+    try:
+        exp = Experiment.from_overrides(*overrides)
+    except (HydraException, OmegaConfBaseException) as exc:
+        print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
+        raise SystemExit(EXIT_USAGE) from None
+    estimate, preset = identify_logs(exp, logs, out)
+    print(f"flexilc: identify: {len(estimate.params)} parameters from {len(logs)} trial{'s' if len(logs) != 1 else ''}:")
+    print("\n".join(report_lines(estimate, exp.config.identify.flag_interval)))
+    if preset is not None:
+        print(f"flexilc: plant preset -> {preset}; use it: {usage(preset)}")
+
+
 @app.command()
 def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep directories or .rrd files."),
          web: bool = typer.Option(False, "--web", help="Serve the web viewer on 127.0.0.1 instead of a native window."),

@@ -88,6 +88,22 @@ class MeasuredConfig:
 
 
 @dataclass
+class IdentifyConfig:
+    """``flexilc identify`` (flexilc/apps/identify.py): the plant entries to estimate (``params``: K, J, F1, Fm
+    for every joint, or with a joint number, K2; m, m<i> masses), the fitted signals with the noise standard
+    deviation each residual is divided by (``signals``; q rad, dq rad/s, ddq rad/s², u N·m), whether each
+    trial's start offset is estimated (``offsets``), the largest condition number of the column-scaled
+    Jacobian accepted (``max_condition``), the ±2σ half-width over the estimate beyond which an estimate is
+    flagged as poorly identified (``flag_interval``) and the solver's budget of evaluations (``max_nfev``)."""
+    params: list[str] = field(default_factory=lambda: ["K", "J", "F1", "Fm"])
+    signals: dict[str, float] = field(default_factory=lambda: {"q": 1.0e-3})
+    offsets: bool = True
+    max_condition: float = 1.0e4
+    flag_interval: float = 0.1
+    max_nfev: int = 50
+
+
+@dataclass
 class Config:
     plant: Any = None  # the plug-in groups: a shipped option's node has its group's schema (options.GROUP_SCHEMAS)
     feedback: Any = None
@@ -97,6 +113,7 @@ class Config:
     sim: SimConfig = field(default_factory=SimConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     measured: MeasuredConfig = field(default_factory=MeasuredConfig)
+    identify: IdentifyConfig = field(default_factory=IdentifyConfig)
     trials: int = 30
     seed: int = 0
 
