@@ -78,6 +78,9 @@ class AnalysisResult:
     feasibility : dict, optional
         The motor torque the reference needs on the nominal model against the drives' limits
         (:func:`flexilc.analysis.feasibility.feasibility`).
+    feedback_check : dict, optional
+        Whether the feedback alone holds the nominal arm on the reference
+        (:func:`flexilc.analysis.feedback_check.feedback_check`).
     """
 
     learner: str
@@ -93,6 +96,7 @@ class AnalysisResult:
     omega: np.ndarray | None = None
     factors: dict | None = None
     feasibility: dict | None = None
+    feedback_check: dict | None = None
 
     @property
     def bound_text(self) -> str:
@@ -116,5 +120,5 @@ class AnalysisResult:
     def to_json(self, figures: list[str] | tuple = ()) -> dict:
         """The content of ``analysis.json`` (the per-frequency arrays stay out: they are the figure)."""
         keys = ("learner", "order", "verdict", "reason", "eq8_sum", "spectral_radius", "monotonic_bound",
-                "frequency_map", "trials", "timings_s", "feasibility")
+                "frequency_map", "trials", "timings_s", "feasibility", "feedback_check")
         return _jsonable({**{k: getattr(self, k) for k in keys}, "figures": list(figures)})

@@ -21,6 +21,8 @@ from omegaconf import DictConfig, OmegaConf
 
 from flexilc.analysis.feasibility import feasibility
 from flexilc.analysis.feasibility import warning as feasibility_warning
+from flexilc.analysis.feedback_check import feedback_check
+from flexilc.analysis.feedback_check import warning as feedback_warning
 from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.angles import check_radians
 from flexilc.config.options import FEEDBACK_LAWS, GROUP_SCHEMAS, LEARNERS, PLANTS, REFERENCES
@@ -121,14 +123,15 @@ def build_plant(cfg):
     return instantiate(PLANTS[model].target, params, "plant", f"plant.model={model}")
 
 
-def build_feedback(cfg, n: int) -> LinearFeedback:
+def build_feedback(cfg, n: int, **context) -> LinearFeedback:
     """The feedback law of the feedback group for ``n`` joints: a shipped ``feedback.law``
     (:data:`flexilc.config.options.FEEDBACK_LAWS`), or the node's ``_target_``, a function taking the
-    law's keys and ``n`` that returns a :class:`~flexilc.sim.feedback.LinearFeedback`."""
+    law's keys and ``n`` that returns a :class:`~flexilc.sim.feedback.LinearFeedback`. Those of ``context``
+    (``plant``, the nominal plant, and ``q_start``, q_d(0), rad) that it takes are passed too."""
     c = _group_node(cfg, "feedback")
     c.pop("gravity_compensation", None)  # the build's (see _parts), not the law's
     if c.get("_target_"):
-        law = _plugin(c, "feedback", n=n)
+        law = _plugin(c, "feedback", n=n, **context)
         if not isinstance(law, LinearFeedback):
             raise ConfigError(f"feedback._target_ must return a flexilc.sim.feedback.LinearFeedback, got {type(law).__name__}")
         return law
@@ -138,7 +141,19 @@ def build_feedback(cfg, n: int) -> LinearFeedback:
     missing = [k for k in option.keys() if c[k] is None]
     if missing:
         raise ConfigError(f"feedback.{missing[0]} is required by feedback.law={c['law']}")
-    return instantiate(option.target, {k: c[k] for k in option.keys()}, "feedback", f"feedback.law={c['law']}", n=n)
+    return instantiate(option.target, {k: c[k] for k in option.keys()}, "feedback", f"feedback.law={c['law']}", n=n,
+                       **context)
+
+
+def feedback_text(cfg) -> str:
+    """The feedback group's law and the gains its config gives, for a warning:
+    ``feedback.law=link_pd (k1=[100.0], k2=[10.0], k3=[200.0])``."""
+    c = _group_node(cfg, "feedback")
+    if c.get("_target_"):
+        where, keys = f"feedback._target_={c['_target_']}", [k for k in c if k not in ("_target_", "gravity_compensation")]
+    else:
+        where, keys = f"feedback.law={c['law']}", list(FEEDBACK_LAWS[c["law"]].keys())
+    return f"{where} ({', '.join(f'{k}={c[k]}' for k in keys)})"
 
 
 def build_reference(cfg, n: int, T: float):
@@ -353,8 +368,8 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
                  f"a run streaming trials of {grid.n_samples} samples × {n} joints", "raise sim.dt or shorten sim.T")
     if len(cfg.scenario.delta) not in (1, n):
         raise ConfigError(f"scenario.delta must have 1 or {n} entries, got {list(cfg.scenario.delta)}")
-    feedback = build_feedback(cfg.feedback, n)
     reference, ignored_keys = build_reference(cfg.reference, n, grid.T)
+    feedback = build_feedback(cfg.feedback, n, plant=plant, q_start=reference.sample(np.zeros(1))[0][0])
     scenario = build_scenario(cfg.scenario, n)
     gravity = None
     if feedforward and cfg.feedback.get("gravity_compensation", False):  # the controller's model of gravity: the nominal plant's
@@ -376,13 +391,17 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
 def build_run(cfg) -> dict:
     """Build and check everything in a composed run config: the fields of a
     :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict;
-    among them the feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`),
-    whose warning line joins the warnings when the reference needs more torque than the limits give."""
+    among them the feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`)
+    and the check of the feedback alone (:func:`flexilc.analysis.feedback_check.feedback_check`), whose warning
+    lines join the warnings when the reference needs more torque than the limits give or the feedback does not
+    hold the arm on the reference."""
     grid = _checked_grid(cfg)
     parts = _parts(cfg, grid, build_plant(cfg.plant))
     report = feasibility(parts["nominal"])  # the torque the reference needs against plant.u_max, before any trial
-    notes = tuple(note for note in (feasibility_warning(report),) if note)
-    return dict(parts, warnings=parts["warnings"] + notes, feasibility=report, trials=int(cfg.trials),
+    check = feedback_check(parts["nominal"])  # the feedback alone holds the nominal arm on the reference
+    check["warning"] = feedback_warning(check, feedback_text(cfg.feedback))
+    notes = tuple(note for note in (feasibility_warning(report), check["warning"]) if note)
+    return dict(parts, warnings=parts["warnings"] + notes, feasibility=report, feedback_check=check, trials=int(cfg.trials),
                 seed=int(cfg.seed), keys=run_keys(cfg), config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
 
 

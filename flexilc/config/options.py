@@ -142,6 +142,18 @@ class MotorPDFeedback(FeedbackOption):
     kd: list[float] | None = None
 
 
+@dataclass
+class DesignedFeedback(FeedbackOption):
+    """``law: designed`` (:func:`flexilc.analysis.feedback_design.designed`): eq. 3's motor-side PD with gains
+    placed on the nominal arm linearised at the start pose, each joint's closed-loop pair at ``bandwidth_hz``
+    (Hz, > 0) with damping ratio ``damping`` (> 0)."""
+
+    target = "flexilc.analysis.feedback_design.designed"
+    law: str = "designed"
+    bandwidth_hz: float | None = None
+    damping: float | None = None
+
+
 # -------------------------------------------------------------------------------------------- learner
 
 @dataclass

@@ -52,6 +52,10 @@ class Experiment:
         The motor torque the reference needs on the nominal model against the drives' limits
         (:func:`flexilc.analysis.feasibility.feasibility`), run.json's and analysis.json's ``feasibility``;
         None: computed when first written (an Experiment built from Python objects).
+    feedback_check : dict or None
+        Whether the feedback alone holds the nominal arm on the reference, before trial 1
+        (:func:`flexilc.analysis.feedback_check.feedback_check`), run.json's and analysis.json's
+        ``feedback_check``; None: computed when first written.
     config : DictConfig or None
         The composed config it was built from, if any (saved as ``.hydra/config.yaml`` by the CLI).
     memory_budget_gb : float or None
@@ -68,6 +72,7 @@ class Experiment:
     keys: dict = field(default_factory=lambda: {"learner": "learner", "scenario": "nominal", "seed": 0})
     warnings: tuple = ()
     feasibility: dict | None = None
+    feedback_check: dict | None = None
     config: object = None
     memory_budget_gb: float | None = None
 
@@ -117,13 +122,19 @@ class Experiment:
                      "raise sim.dt, shorten sim.T or lower trials")
         result = (analyze(self, trials=trials, on_step=on_step) if isinstance(self.learner, HigherOrderILC)
                   else analyze_any(self, trials, on_step=on_step))
-        return replace(result, feasibility=self.feasibility_report())
+        return replace(result, feasibility=self.feasibility_report(), feedback_check=self.feedback_report())
 
     def feasibility_report(self) -> dict:
         """:attr:`feasibility`, computed on the nominal loop when the build did not."""
         from flexilc.analysis.feasibility import feasibility
 
         return self.feasibility if self.feasibility is not None else feasibility(self.nominal)
+
+    def feedback_report(self) -> dict:
+        """:attr:`feedback_check`, computed on the nominal loop when the build did not."""
+        from flexilc.analysis.feedback_check import feedback_check
+
+        return self.feedback_check if self.feedback_check is not None else feedback_check(self.nominal)
 
     def save(self, history: History, out_dir: str | Path, rerun: bool = True, histories: str = "all", **info) -> list[str]:
         """Write what ``flexilc run`` writes into ``out_dir``: ``errors.parquet`` (the trials ``histories``
@@ -182,7 +193,8 @@ class Experiment:
                 sink.abort()
             raise
         fields = dict(self.keys, output_dir=str(out_dir), trials_requested=self.trials, learner_order=self.learner.order,
-                      warnings=list(self.warnings), feasibility=self.feasibility_report(), trials_completed=completed,
+                      warnings=list(self.warnings), feasibility=self.feasibility_report(),
+                      feedback_check=self.feedback_report(), trials_completed=completed,
                       histories=histories, files=files)
         if last is not None:
             fields["max_abs_e_q_last"] = last.max_abs("e_q")[-1].tolist()

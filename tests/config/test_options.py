@@ -18,7 +18,7 @@ TABLES = {"plant": options.PLANTS, "feedback": options.FEEDBACK_LAWS, "learner":
           "reference": options.REFERENCES}
 #: Each group's options, with what the build passes besides their keys
 OPTIONS = [(o, ()) for o in options.PLANTS.values()] + [(o, ("n", "T")) for o in options.REFERENCES.values()] + [
-    (o, ("n",)) for o in options.FEEDBACK_LAWS.values()] + [(o, ("model",)) for o in options.LEARNERS.values()]
+    (o, ("n", "plant", "q_start")) for o in options.FEEDBACK_LAWS.values()] + [(o, ("model",)) for o in options.LEARNERS.values()]
 
 
 @pytest.mark.parametrize("option,context", OPTIONS, ids=[o.__name__ for o, _ in OPTIONS])
