@@ -1,7 +1,7 @@
 # @package _global_
 # Issue 18: an excitation trial for `flexilc identify` on the paper's arm, the first trial a lab runs (README
 # "Identify your arm"). The links zig-zag through nine short rest-to-rest septic legs of 0.3-0.6 rad, both
-# joints reversing at each waypoint, each leg as quick as v_max, a_max and j_max allow (0.25-0.4 s), with
+# joints reversing at each waypoint, each leg as quick as v_max, a_max and j_max allow (0.27-0.44 s), with
 # the arm's own feedback (pd_link) and no learning input (v = 0: the first trial of a learn-step session).
 # What it excites, and why:
 # - K and J: each leg is a torque pulse with content from about 1 to 6 Hz, around the elastic joints'
@@ -11,7 +11,8 @@
 #   what tells link-side from motor-side friction apart (in a slow move dq = dth and only F1 + Fm shows);
 # - the masses (identify.params=[m1,m2] on request): gravity changes with the pose, which moves by
 #   1.2 rad on joint 1 and 1.8 rad on joint 2, and so do the inertia couplings.
-# It needs 4.0 s (sim.T), peaks at about 0.45 rad of tracking error and 47 N·m on the nominal model.
+# The motion takes 3.44 s of the 4.0 s trial (sim.T); on the nominal model it peaks at 0.44 and 0.45 rad of
+# tracking error, 45 and 47 N·m, link speeds 1.1 and 1.8 rad/s.
 # Identify from its logs with the same experiment: `flexilc identify --data trial_1.parquet
 # experiment=identify_excitation --out my_conf/plant/my_arm.yaml`.
 defaults:

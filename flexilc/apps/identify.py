@@ -23,8 +23,10 @@ new compiled kernels, while a trial of the paper's arm costs about 4 ms (the UR5
 
 At the optimum the covariance of the estimates is σ̂² (JᵀJ)⁻¹ with σ̂² = ‖r‖² / (m − P) (m residuals,
 P unknowns), so the standard errors take the noise level from the fit, not from ``identify.signals``.
-Parameters the data cannot tell apart are refused before and after the fit: the Jacobian with each
-column scaled to unit norm must have full rank and a condition number within ``identify.max_condition``
+Parameters the data cannot tell apart are refused before the fit, on the nominal model started exactly at
+q_d(0) (so that what is judged is the excitation the reference and the logged v command, not the transient of
+a noisy start), and again at the estimates: the Jacobian with each column scaled to unit norm must have
+full rank and a condition number within ``identify.max_condition``
 (a column of zeros: a parameter the motion does not excite; a large condition number: a combination of
 parameters that changes the signals as little as the noise does); the message names the combination.
 
@@ -377,7 +379,8 @@ def identify(loop: ClosedLoop, trials: list[MeasuredTrial], params: list[str], s
     lower = np.concatenate([[1e-6 * s if p.positive else 0.0 for p, s in zip(chosen, typical, strict=True)],
                             np.full(delta0.size, -np.inf)])
     names = fit.names()
-    check_identifiable(fit.jacobian(z0, scale), scale, names, max_condition, "at the start values")
+    at_rest_start = np.concatenate([theta0, np.zeros(delta0.size)])  # the motion the reference and v command
+    check_identifiable(fit.jacobian(at_rest_start, scale), scale, names, max_condition, "at the start values")
     njev = 0
 
     def jac(z):
@@ -510,7 +513,8 @@ def report_lines(estimate: Estimate, flag: float) -> list[str]:
     out = []
     for p, x, s, x0, rel in zip(estimate.params, estimate.theta, estimate.se, estimate.start,
                                 estimate.relative_interval(), strict=True):
-        poor = f"  poorly identified (±2σ is {100 * rel:.3g} % of it)" if rel > flag else ""
+        poor = "" if not rel > flag else ("  poorly identified (its ±2σ interval includes 0)" if 2 * s >= abs(x) else
+                                          f"  poorly identified (±2σ is {100 * rel:.3g} % of it)")
         out.append(f"  {p.name:<6} = {x:<11.6g} ± {s:<8.2g} {p.unit:<10} [{x - 2 * s:.6g}, {x + 2 * s:.6g}]  "
                    f"(start {x0:g}){poor}")
     fit = ", ".join(f"{s} {v:.3g} {SIGNALS[s]}" for s, v in estimate.rms.items())
