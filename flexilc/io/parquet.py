@@ -25,9 +25,9 @@ from __future__ import annotations
 
 from contextlib import suppress
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
@@ -35,6 +35,9 @@ from flexilc.errors import ConfigError
 from flexilc.io.atomic import AtomicFile, atomic_path, writing
 from flexilc.io.schema import ERRORS, SUMMARY, FileKind, read_table
 from flexilc.run.history import SIGNALS, History
+
+if TYPE_CHECKING:  # the readers' frames; pandas (0.7 s to import) is loaded by to_pandas when one is read
+    import pandas as pd
 
 ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
@@ -51,13 +54,27 @@ def check_histories(level: str) -> str:
     return level
 
 
+def _numeric(values: np.ndarray) -> pa.Array:
+    """``pa.array(values)`` of a 1-D numeric NumPy array, sharing its memory. Built from the buffer
+    because ``pa.array`` asks pandas whether ``values`` is a pandas object, which imports pandas
+    (0.7 s of a run's start) in a process that never reads a frame."""
+    values = np.ascontiguousarray(values)
+    return pa.Array.from_buffers(pa.from_numpy_dtype(values.dtype), len(values), [None, pa.py_buffer(values)])
+
+
+def _string(text: str) -> pa.Array:
+    """A one-element string array (see :func:`_numeric`)."""
+    data = text.encode()
+    return pa.Array.from_buffers(pa.string(), 1, [None, pa.py_buffer(np.array([0, len(data)], dtype=np.int32)),
+                                                  pa.py_buffer(data)])
+
+
 def _with_keys(columns: dict, n_rows: int, keys: dict, kind: FileKind) -> pa.Table:
     """The table of ``columns`` and the run ``keys``, cast to the schema ``kind`` declares (its readers check it)."""
-    arrays = {name: pa.array(values) for name, values in columns.items()}
+    arrays = {name: _numeric(values) for name, values in columns.items()}
     for key in ("learner", "scenario"):
-        arrays[key] = pa.DictionaryArray.from_arrays(pa.array(np.zeros(n_rows, dtype=np.int32)),
-                                                     pa.array([str(keys[key])]))
-    arrays["seed"] = pa.array(np.full(n_rows, int(keys["seed"]), dtype=np.int64))
+        arrays[key] = pa.DictionaryArray.from_arrays(_numeric(np.zeros(n_rows, dtype=np.int32)), _string(str(keys[key])))
+    arrays["seed"] = _numeric(np.full(n_rows, int(keys["seed"]), dtype=np.int64))
     return pa.table(arrays).cast(kind.schema)
 
 
