@@ -109,3 +109,19 @@ def test_parameters_that_move_the_signals_alike_are_refused():
     with pytest.raises(ConfigError, match=r"cannot identify J_1: it does not change .* rank 2 of 3"):
         check_identifiable(np.stack([a, 1e-6 * b, b], axis=1), np.ones(3), names, 1e4, "here")
     assert 1 < check_identifiable(np.stack([a, b, a + b], axis=1) + np.eye(400, 3), np.ones(3), names, 1e4, "") < 1e4
+
+
+def test_a_ros2_bag_identifies_as_its_parquet_log(short, tmp_path):
+    """The noiseless trial recorded as a rosbag2 (MCAP, rosbags' own writer, the joints named in the reverse
+    order, q and v on their own topics) gives K and J to 1e-6, as its Parquet log does."""
+    pytest.importorskip("rosbags")
+    from tests.io.test_rosbag import write_bag
+
+    loop = true_loop(short, **TRUE)
+    res = loop.simulate(loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+    stamps = 1_765_000_000_000_000_000 + np.rint(loop.grid.t * 1e9).astype(np.int64)
+    write_bag(tmp_path / "bag", stamps, [{"names": ["b", "a"], "position": x[[1, 0]]} for x in res.x],
+              [{"names": ["a", "b"], "effort": np.zeros(2)} for _ in stamps])
+    exp = Experiment.from_overrides(*SHORT, "measured.joints=[a,b]")
+    est, _ = identify_logs(exp, [tmp_path / "bag"])
+    np.testing.assert_allclose(est.theta, TRUTH, rtol=1e-6)
