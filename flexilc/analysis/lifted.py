@@ -160,12 +160,13 @@ class OneTrialMaps:
     """The maps M_i = 𝒬(A_i − B_i H) of the input-error recursion, applied without forming them.
 
     ``apply(i, x)`` computes M_i x and ``apply_t(i, y)`` computes M_iᵀ y, for lifted vectors of
-    length N·n (time-major).
+    length N·n (time-major). ``Q``: the learner's :func:`q_filter_matrix` when the caller has it already
+    (it depends on the learner and N only; the robustness map reuses it at every point).
     """
 
-    def __init__(self, learner: HigherOrderILC, model: LiftedModel | LTVLifted):
+    def __init__(self, learner: HigherOrderILC, model: LiftedModel | LTVLifted, Q: np.ndarray | None = None):
         self.learner, self.model = learner, model
-        self.Q = q_filter_matrix(learner, model.n_samples)
+        self.Q = q_filter_matrix(learner, model.n_samples) if Q is None else Q
         self._Qt = None if self.Q is None else np.ascontiguousarray(self.Q.T)
 
     def _q(self, x: np.ndarray, transpose: bool = False) -> np.ndarray:

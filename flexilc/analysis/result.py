@@ -81,6 +81,8 @@ class AnalysisResult:
     feedback_check : dict, optional
         Whether the feedback alone holds the nominal arm on the reference
         (:func:`flexilc.analysis.feedback_check.feedback_check`).
+    robustness : dict, optional
+        The robustness map over plant-parameter factors (:func:`flexilc.analysis.robustness.robustness_map`).
     """
 
     learner: str
@@ -97,6 +99,7 @@ class AnalysisResult:
     factors: dict | None = None
     feasibility: dict | None = None
     feedback_check: dict | None = None
+    robustness: dict | None = None
 
     @property
     def bound_text(self) -> str:
@@ -120,5 +123,5 @@ class AnalysisResult:
     def to_json(self, figures: list[str] | tuple = ()) -> dict:
         """The content of ``analysis.json`` (the per-frequency arrays stay out: they are the figure)."""
         keys = ("learner", "order", "verdict", "reason", "eq8_sum", "spectral_radius", "monotonic_bound",
-                "frequency_map", "trials", "timings_s", "feasibility", "feedback_check")
+                "frequency_map", "trials", "timings_s", "feasibility", "feedback_check", "robustness")
         return _jsonable({**{k: getattr(self, k) for k in keys}, "figures": list(figures)})

@@ -39,3 +39,23 @@ class Steps:
                 self(f"{what} trial {k + 1}/{trials}")
 
         return on_trial
+
+
+class Chain:
+    """Reports two analyses run one after the other as one: the first's steps, then ``extra`` more.
+
+    Pass :meth:`first` as the first analysis's ``on_step`` and :meth:`second` as the next one's (whose
+    own total is ``extra``); ``on_step`` then sees one count from 0 to the sum of both totals.
+    """
+
+    def __init__(self, on_step: OnStep | None, extra: int):
+        self.on_step, self.extra, self.offset = on_step, extra, 0
+
+    def first(self, done: int, total: int, label: str) -> None:
+        self.offset = total
+        if self.on_step is not None:
+            self.on_step(done, total + self.extra, label)
+
+    def second(self, done: int, total: int, label: str) -> None:
+        if self.on_step is not None:
+            self.on_step(self.offset + done, self.offset + total, label)

@@ -9,6 +9,7 @@ from pathlib import Path
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
+from flexilc.analysis.robustness import RobustnessGrid
 from flexilc.cli.progress import progress
 from flexilc.experiment.experiment import Experiment
 
@@ -23,9 +24,17 @@ def scenario_note(scenario: str) -> str | None:
             f"and no noise (flexilc run simulates {scenario})")
 
 
+def robustness_grid(node: DictConfig) -> RobustnessGrid | None:
+    """``analyze.robustness`` as the grid of the robustness map, or None when it is not enabled."""
+    if not node.enabled:
+        return None
+    return RobustnessGrid(params=tuple(node.params), factors=tuple(node.factors), pair=tuple(node.pair),
+                          trials=node.trials)
+
+
 def analyze_task(cfg: DictConfig) -> dict:
     """Hydra task function of ``flexilc analyze``; a progress bar on stderr follows ``output.progress``."""
-    from flexilc.plots.analysis import frequency_map_figure, predicted_vs_simulated_figure
+    from flexilc.plots.analysis import frequency_map_figure, predicted_vs_simulated_figure, robustness_figure
 
     out_dir = Path(HydraConfig.get().runtime.output_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -38,11 +47,13 @@ def analyze_task(cfg: DictConfig) -> dict:
             bar.total, bar.n = total + 1, done          # + 1: the figures
             bar.set_postfix_str(label)
 
-        result = exp.analyze(on_step=on_step)
+        result = exp.analyze(on_step=on_step, robustness=robustness_grid(cfg.analyze.robustness))
         on_step(bar.total - 1, bar.total - 1, "figures")
         files = predicted_vs_simulated_figure(result, out_dir)
         if result.frequency_map is not None:
             files = frequency_map_figure(result, out_dir) + files
+        if result.robustness is not None:
+            files += robustness_figure(result.robustness, out_dir)
     if result.frequency_map is not None:
         eq8 = result.eq8_sum
         numbers = (f"eq. 8 sum = {eq8['value']:.4g} ({'holds' if eq8['holds'] else 'fails'}), "
@@ -56,5 +67,7 @@ def analyze_task(cfg: DictConfig) -> dict:
           f"  {numbers}monotonic bound = {result.bound_text}\n"
           f"  why: {result.reason}\n"
           + (f"{note}\n" if note else "")
+          + (f"  robustness: {result.robustness['summary']} ({result.robustness['time_s']:.1f} s)\n"
+             if result.robustness is not None else "")
           + f"  -> {out_dir / ANALYSIS_FILE} ({result.timings_s['total_s']:.1f} s)")
     return payload

@@ -104,6 +104,24 @@ class IdentifyConfig:
 
 
 @dataclass
+class RobustnessConfig:
+    """``flexilc analyze``'s robustness map (conf/analyze.yaml, flexilc/analysis/robustness.py): off unless
+    ``enabled``; each of ``params`` (``scenario.plant_factors`` keys) scaled by each of ``factors`` (> 0; × 1 is
+    always a point), optionally the ``pair`` of two parameters varied together, ``trials`` predicted trials a point."""
+    enabled: bool = False
+    params: list[str] = field(default_factory=lambda: ["K", "J", "m"])
+    factors: list[float] = field(default_factory=lambda: [0.5, 0.7, 1.4, 2.0])
+    pair: list[str] = field(default_factory=list)
+    trials: int = 10
+
+
+@dataclass
+class AnalyzeConfig:
+    """What ``flexilc analyze`` adds to the nominal verdict (conf/analyze.yaml)."""
+    robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
+
+
+@dataclass
 class Config:
     plant: Any = None  # the plug-in groups: a shipped option's node has its group's schema (options.GROUP_SCHEMAS)
     feedback: Any = None
@@ -113,6 +131,7 @@ class Config:
     sim: SimConfig = field(default_factory=SimConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     measured: MeasuredConfig = field(default_factory=MeasuredConfig)
+    analyze: AnalyzeConfig = field(default_factory=AnalyzeConfig)
     identify: IdentifyConfig = field(default_factory=IdentifyConfig)
     trials: int = 30
     seed: int = 0

@@ -103,13 +103,18 @@ class Experiment:
         history.keys, history.u_max = dict(self.keys), self.loop.u_max
         return history
 
-    def analyze(self, trials: int | None = None, on_step: Callable[[int, int, str], None] | None = None):
+    def analyze(self, trials: int | None = None, on_step: Callable[[int, int, str], None] | None = None,
+                robustness=None):
         """Convergence analysis on the nominal model (:mod:`flexilc.analysis`), with the reference's feasibility
         under the torque limits; returns an :class:`~flexilc.analysis.result.AnalysisResult`. The eq. 7
         analysis for the paper's law, the linearised-model check for any other learner; ``on_step(done, total, label)`` is called
-        as each of its steps starts (:mod:`flexilc.analysis.steps`)."""
+        as each of its steps starts (:mod:`flexilc.analysis.steps`). ``robustness``, a
+        :class:`~flexilc.analysis.robustness.RobustnessGrid`, adds the robustness map over its plant-parameter
+        factors (the result's ``robustness``; its parameter names are checked before anything runs)."""
         from flexilc.analysis.analyze import analyze
         from flexilc.analysis.any_learner import analyze_any
+        from flexilc.analysis.robustness import robustness_map
+        from flexilc.analysis.steps import Chain
         from flexilc.learners import HigherOrderILC
         from flexilc.run.memory import budget_bytes, check_memory, q_filter_estimate, run_estimate
 
@@ -120,9 +125,14 @@ class Experiment:
         check_memory(estimate, budget_bytes(self.memory_budget_gb),
                      f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
                      "raise sim.dt, shorten sim.T or lower trials")
-        result = (analyze(self, trials=trials, on_step=on_step) if isinstance(self.learner, HigherOrderILC)
-                  else analyze_any(self, trials, on_step=on_step))
-        return replace(result, feasibility=self.feasibility_report(), feedback_check=self.feedback_report())
+        if robustness is not None:
+            robustness.check(self.nominal.plant)
+        steps = Chain(on_step, 0 if robustness is None else len(robustness.points()))
+        result = (analyze(self, trials=trials, on_step=steps.first) if isinstance(self.learner, HigherOrderILC)
+                  else analyze_any(self, trials, on_step=steps.first))
+        robust = None if robustness is None else robustness_map(self, robustness, on_step=steps.second)
+        return replace(result, feasibility=self.feasibility_report(), feedback_check=self.feedback_report(),
+                       robustness=robust)
 
     def feasibility_report(self) -> dict:
         """:attr:`feasibility`, computed on the nominal loop when the build did not."""

@@ -135,18 +135,20 @@ class TwoLinkElastic:
                         dtype=np.float64)
 
     def scaled(self, factors: dict[str, float]) -> TwoLinkElastic:
-        """A copy with some parameters multiplied by factors, e.g. ``{"m2": 1.2}``.
+        """A copy with some parameters multiplied by factors, e.g. ``{"m2": 1.2}``; ``m`` scales both link
+        masses (as a chain's ``m`` scales every body).
 
         Used by scenarios to make the true plant differ from the nominal one.
         """
         names = {f.name for f in fields(self)}
         changes = {}
-        for name, factor in factors.items():
-            if name not in names:
-                raise ConfigError(f"scenario.plant_factors: unknown plant parameter {name!r} "
-                                  f"(known: {', '.join(sorted(names))})")
-            val = getattr(self, name)
-            changes[name] = tuple(factor * x for x in val) if isinstance(val, tuple) else factor * val
+        for key, factor in factors.items():
+            for name in ("m1", "m2") if key == "m" else (key,):
+                if name not in names:
+                    raise ConfigError(f"scenario.plant_factors: unknown plant parameter {name!r} "
+                                      f"(known: {', '.join(sorted(names | {'m'}))})")
+                val = changes.get(name, getattr(self, name))
+                changes[name] = tuple(factor * x for x in val) if isinstance(val, tuple) else factor * val
         return replace(self, **changes)
 
     # ---------------------------------------------------------- model terms (NumPy)

@@ -8,6 +8,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from flexilc.analysis.result import AnalysisResult
+from flexilc.analysis.robustness import along
 from flexilc.plots.common import STYLE, log_y, save, trial_axis
 
 
@@ -47,3 +48,74 @@ def predicted_vs_simulated_figure(result: AnalysisResult, out_dir: Path) -> list
         ax.set_title(f"{result.learner}: error norm per trial, nominal plant")
         ax.legend()
         return save(fig, out_dir, "predicted_vs_simulated")
+
+
+#: Line colours of the robustness map's parameters, apart from the verdicts' green, orange and red.
+PARAM_COLOURS = ["tab:blue", "tab:purple", "tab:brown", "tab:gray", "tab:cyan", "tab:pink", "tab:olive"]
+#: How each verdict of the robustness map is drawn: marker, colour, legend text.
+VERDICT_MARKS = {"converges monotonically": ("o", "tab:green", "monotonic"),
+                 "converges asymptotically with transient growth": ("^", "tab:orange", "asymptotic (transient growth)"),
+                 "does not converge": ("X", "tab:red", "does not converge")}
+
+
+def robustness_figure(robustness: dict, out_dir: Path) -> list[str]:
+    """The robustness map (``analysis.json``'s ``robustness``, :mod:`flexilc.analysis.robustness`): the predicted
+    error ratio per trial against each parameter's factor (log axis), the marker giving the verdict; with a
+    ``pair``, a second panel over both factors. A point whose first trial or learning diverged sits on the top edge."""
+    points, pair = robustness["points"], robustness["pair"]
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(1, 2 if pair else 1, figsize=(11 if pair else 6.5, 3.8), layout="constrained",
+                                 squeeze=False)
+        ax = axes[0, 0]
+        for param, colour in zip(robustness["params"], PARAM_COLOURS * len(robustness["params"]), strict=False):
+            line = along(points, param)
+            f = np.array([a for a, _ in line])
+            ratio = np.array([np.nan if p["ratio_per_trial"] is None else p["ratio_per_trial"] for _, p in line])
+            ax.semilogx(f, ratio, "-", color=colour, lw=1.2, label=param)
+            for x, (_, p), r in zip(f, line, ratio, strict=True):
+                marker, fill, _ = VERDICT_MARKS[p["verdict"]]
+                if np.isfinite(r):
+                    ax.plot(x, r, marker, color=fill, mec=colour, ms=7, mew=1.2)
+                else:
+                    ax.plot(x, 0.97, marker, color=fill, ms=8, transform=ax.get_xaxis_transform(), clip_on=False)
+        for marker, colour, text in VERDICT_MARKS.values():
+            ax.plot([], [], marker, color=colour, ls="none", label=text)
+        ax.axhline(1.0, color="k", lw=1, ls="--")
+        factors = robustness["factors"]
+        ax.set_xticks(factors, [f"×{f:g}" for f in factors])
+        ax.minorticks_off()
+        ax.set_xlabel("true parameter / nominal (the learner keeps its nominal model)")
+        ax.set_ylabel(f"predicted ratio per trial, (‖e_K‖/‖e_1‖)^(1/(K−1)), K = {robustness['trials']}")
+        ax.set_title(f"{robustness['learner']}: robustness map (linearised)")
+        ax.legend(loc="best")
+        if pair:
+            _pair_panel(axes[0, 1], robustness)
+        return save(fig, out_dir, "robustness_map")
+
+
+def _pair_panel(ax: plt.Axes, robustness: dict) -> None:
+    """The ``pair``'s 2-D grid: each point at its two factors, coloured by the ratio per trial, marked by verdict."""
+    a, b = robustness["pair"]
+    grid = [p for p in robustness["points"] if set(p["factors"]) <= {a, b}]
+    ratios = [p["ratio_per_trial"] for p in grid if p["ratio_per_trial"] is not None]
+    norm = plt.Normalize(min(ratios, default=0.0), max(ratios, default=1.0))
+    for verdict, (marker, _, text) in VERDICT_MARKS.items():
+        chosen = [p for p in grid if p["verdict"] == verdict]
+        if not chosen:
+            continue
+        x = [p["factors"].get(a, 1.0) for p in chosen]
+        y = [p["factors"].get(b, 1.0) for p in chosen]
+        c = [np.nan if p["ratio_per_trial"] is None else p["ratio_per_trial"] for p in chosen]
+        art = ax.scatter(x, y, c=c, marker=marker, s=90, cmap="viridis", norm=norm, edgecolors="k", label=text,
+                         plotnonfinite=True)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    factors = robustness["factors"]
+    ax.set_xticks(factors, [f"×{f:g}" for f in factors])
+    ax.set_yticks(factors, [f"×{f:g}" for f in factors])
+    ax.minorticks_off()
+    ax.set_xlabel(f"{a} / nominal")
+    ax.set_ylabel(f"{b} / nominal")
+    ax.set_title(f"{a} and {b} together")
+    ax.figure.colorbar(art, ax=ax, label="predicted ratio per trial")
+    ax.legend(loc="best")

@@ -75,3 +75,8 @@ def test_scaled_changes_only_the_named_parameter():
     assert p.m2 == pytest.approx(0.6) and p.m1 == 0.5
     with pytest.raises(ConfigError, match="m3"):
         TwoLinkElastic().scaled({"m3": 2.0})
+
+
+def test_scaled_m_scales_both_link_masses_and_composes_with_one():
+    p = TwoLinkElastic().scaled({"m": 2.0, "m2": 1.5})
+    assert (p.m1, p.m2, p.L1, p.J) == (1.0, 1.5, 1.0, (5.0, 5.0))
