@@ -217,6 +217,7 @@ class _Fit:
         self.cache: tuple | None = None
 
     def split(self, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """θ (p,) and the start offsets δ (R, n), rad (zeros when not estimated), of the unknowns z."""
         p = len(self.params)
         delta = z[p:].reshape(len(self.trials), self.n) if self.offsets else np.zeros((len(self.trials), self.n))
         return z[:p], delta
@@ -233,9 +234,12 @@ class _Fit:
         return np.concatenate([((sim[s] - self.measured[r][s]) / sd).ravel() for s, sd in self.signals.items()])
 
     def loop_at(self, theta: np.ndarray) -> ClosedLoop:
+        """The closed loop (its feedback and feed-forward as they ran) around the plant with ``theta``."""
         return dataclasses.replace(self.loop, plant=with_values(self.loop.plant, self.params, theta))
 
     def residual(self, z: np.ndarray) -> np.ndarray:
+        """The weighted residuals at z, shape (R · S · N · n,): trial by trial, signal by signal; kept for
+        :meth:`jacobian` at the same z."""
         theta, delta = self.split(z)
         loop = self.loop_at(theta)
         parts = [self.trial_residual(loop, r, delta[r]) for r in range(len(self.trials))]
@@ -243,6 +247,8 @@ class _Fit:
         return np.concatenate(parts)
 
     def jacobian(self, z: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """∂r/∂z (m × P) by forward differences of step 1e-7 × ``scale`` (each unknown's typical size): a
+        parameter's column simulates every trial, a start offset's only its own trial."""
         if self.cache is None or not np.array_equal(self.cache[0], z):
             self.residual(z)
         base = self.cache[1]
@@ -268,9 +274,20 @@ class _Fit:
         return jac
 
     def names(self) -> list[str]:
+        """How errors name the unknowns: the parameters', then the start offsets'."""
         extra = [f"the start offset of trial {r + 1}, joint {j + 1}" for r in range(len(self.trials))
                  for j in range(self.n)] if self.offsets else []
         return [p.name for p in self.params] + extra
+
+
+def covariance(jac: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """σ̂² (JᵀJ)⁻¹ (P × P) of least-squares estimates, with ``jac`` the residuals' Jacobian (m × P) at the
+    optimum and σ̂² = ‖r‖² / (m − P) from the residuals ``r`` (m,) there; (JᵀJ)⁻¹ through the SVD of J with its
+    columns scaled to unit norm (the parameters' units may differ by orders of magnitude)."""
+    norms = np.linalg.norm(jac, axis=0)
+    _, s, vt = np.linalg.svd(jac / norms, full_matrices=False)
+    sigma2 = float(r @ r) / max(r.size - jac.shape[1], 1)
+    return sigma2 * (vt.T / s**2) @ vt / np.outer(norms, norms)
 
 
 #: A parameter whose change by its own size (100 %) moves the weighted residuals by less than this, RMS (in
@@ -393,21 +410,11 @@ def identify(loop: ClosedLoop, trials: list[MeasuredTrial], params: list[str], s
     J = fit.jacobian(sol.x, scale)
     condition = check_identifiable(J, scale, names, max_condition, "at the estimates")
     r = fit.residual(sol.x)
-    dof = max(r.size - sol.x.size, 1)
-    sigma2 = float(r @ r) / dof
-    norms = np.linalg.norm(J, axis=0)
-    _, s, vt = np.linalg.svd(J / norms, full_matrices=False)
-    cov = sigma2 * (vt.T / s**2) @ vt / np.outer(norms, norms)
-    se = np.sqrt(np.diag(cov))
+    se = np.sqrt(np.diag(covariance(J, r)))
     p = len(chosen)
     theta, delta = fit.split(sol.x)
-    rms, at = {}, 0
-    per_trial = r.size // len(trials)
-    block = r.reshape(len(trials), per_trial)
-    for sname, sd in signals.items():
-        size = trials[0].q.size
-        rms[sname] = float(np.sqrt(np.mean((block[:, at:at + size] * sd) ** 2)))
-        at += size
+    block = r.reshape(len(trials), len(signals), -1)  # per trial: each signal's N·n residuals in turn
+    rms = {name: float(sd * np.sqrt(np.mean(block[:, i] ** 2))) for i, (name, sd) in enumerate(signals.items())}
     offsets_se = se[p:].reshape(len(trials), loop.n_joints) if offsets else np.zeros_like(delta)
     return Estimate(params=tuple(chosen), start=theta0, theta=theta, se=se[:p], offsets=delta, offsets_se=offsets_se,
                     rms=rms, condition=condition, residuals=int(r.size), nfev=int(sol.nfev), njev=njev + 1,

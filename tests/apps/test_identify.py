@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from flexilc.apps.identify import check_identifiable, identify, identify_logs, parameters, with_values
+from flexilc.apps.identify import check_identifiable, check_preset, identify, identify_logs, parameters, with_values
 from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
 from flexilc.io.measured import read_log
@@ -60,13 +60,17 @@ def test_preset_round_trip(short, tmp_path):
 
 
 def test_chain_masses_scale_their_inertia():
-    """A chain's body mass is estimated with its inertia scaled along (a heavier body of the same shape)."""
+    """A chain's body mass is estimated with its inertia scaled along (a heavier body of the same shape); a
+    planar chain's preset holds it, a URDF's is refused before the fit."""
     plant = planar_chain(3, m=[1.0, 0.8, 0.4], L=[0.6, 0.5, 0.3], I=0.01)
     params = parameters(plant, ["m2", "K_3"])
     assert [p.name for p in params] == ["m_2", "K_3"]
     heavier = with_values(plant, params, np.array([2 * plant.mass[1], 500.0]))
     assert heavier.mass[1] == 2 * plant.mass[1] and heavier.inertia[1, 2, 2] == pytest.approx(2 * plant.inertia[1, 2, 2])
     assert heavier.K[2] == 500.0 and heavier.inertia[0, 2, 2] == plant.inertia[0, 2, 2]
+    assert "I" in check_preset({"model": "planar_chain"}, params)  # the preset writes m and I
+    with pytest.raises(ConfigError, match=r"plant.model=urdf has no key 'm' for m_2 .*drop m_2"):
+        check_preset({"model": "urdf", "robot": "ur5"}, params)  # a URDF's masses are its file's
 
 
 def test_refusals_are_one_line(capsys, tmp_path, short):
