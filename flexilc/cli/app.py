@@ -196,7 +196,7 @@ def identify_cmd(ctx: typer.Context,
                  data: list[Path] = typer.Option(None, help="A measured trial in learn-step's layout (.parquet, .csv or "
                                                  "a ROS 2 bag); repeat it, or give several files after it."),
                  out: Path = typer.Option(None, help="Write the estimates as a plant preset (.yaml; put it in "
-                                          "<dir>/plant/ and run with plant=<name> 'hydra.searchpath=[file://<dir>]')."),
+                                          "DIR/plant/ and run with plant=NAME 'hydra.searchpath=[file://DIR]')."),
                  ) -> None:
     """Estimate the plant's parameters (identify.params: K, J, F1, Fm) from measured trials, by least squares of
     the simulated closed loop against the logs; the other arguments are config overrides, as for `run`."""
