@@ -394,13 +394,15 @@ def build_run(cfg) -> dict:
     among them the feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`)
     and the check of the feedback alone (:func:`flexilc.analysis.feedback_check.feedback_check`), whose warning
     lines join the warnings when the reference needs more torque than the limits give or the feedback does not
-    hold the arm on the reference."""
+    hold the arm on the reference (the latter is the report's ``warning``; it joins them unless the predicted
+    trial 1 leaves the admissible set, which the run and the analysis then report as a divergence in trial 1)."""
     grid = _checked_grid(cfg)
     parts = _parts(cfg, grid, build_plant(cfg.plant))
     report = feasibility(parts["nominal"])  # the torque the reference needs against plant.u_max, before any trial
     check = feedback_check(parts["nominal"])  # the feedback alone holds the nominal arm on the reference
     check["warning"] = feedback_warning(check, feedback_text(cfg.feedback))
-    notes = tuple(note for note in (feasibility_warning(report), check["warning"]) if note)
+    shown = check["warning"] if check["trial1"]["diverged_t"] is None else None  # else trial 1's divergence says it
+    notes = tuple(note for note in (feasibility_warning(report), shown) if note)
     return dict(parts, warnings=parts["warnings"] + notes, feasibility=report, feedback_check=check, trials=int(cfg.trials),
                 seed=int(cfg.seed), keys=run_keys(cfg), config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
 

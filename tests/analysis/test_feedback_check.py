@@ -46,12 +46,16 @@ def test_designed_gains_pass_silently_on_the_three_link_arm():
 
 def test_the_printed_eq_26_is_unstable_at_the_poles_its_yaml_documents():
     """conf/feedback/paper_literal.yaml: at the start pose of the paper's arm the fastest-growing poles are
-    +20.91 ± 56.66j 1/s (an independent linearisation, flexilc.analysis.linearize)."""
-    check = Experiment.from_overrides("feedback=paper_literal", "trials=1").feedback_check
+    +20.91 ± 56.66j 1/s (an independent linearisation, flexilc.analysis.linearize). Its trial 1 leaves the
+    admissible set, which run and analyze report themselves (exit 3): the line is recorded, not added."""
+    exp = Experiment.from_overrides("feedback=paper_literal", "trials=1")
+    check = exp.feedback_check
+    assert exp.warnings == ()
     start = check["poses"][0]
     assert start["t"] == 0 and start["max_real_pole"] == pytest.approx(20.91, abs=0.01)
     assert abs(start["imag"]) == pytest.approx(56.66, abs=0.01) and not check["stable"]
     assert check["trial1"]["diverged_t"] is not None and check["trial1"]["max_abs_e_q"] is None
+    assert "leaves the admissible set" in check["warning"]
 
 
 def test_learn_step_says_it_before_trial_1(capsys, tmp_path):
