@@ -23,8 +23,9 @@ Two tests on the nominal closed loop with no learning input (v = 0), the loop tr
 
    the move's size being its largest joint range (a move of zero size skips this test).
 
-It costs one nominal trial plus POSES linearisations: about 3 ms on the paper's arm and 110 ms on the UR5
-(measured, README "A feedback for your arm"). :func:`feedback_check` returns the report run.json and
+It costs one nominal trial plus POSES linearisations (by central differences, 10n right-hand sides
+each): 7–16 ms on the paper's arm, about 50 ms on a three-link arm and on the UR5, of which the trial is
+5, 38 and 31 ms (2 cores under load; README "A feedback for your arm"). :func:`feedback_check` returns the report run.json and
 analysis.json hold as ``feedback_check``; :func:`warning` its one line when it fails. Pure: no I/O.
 """
 
