@@ -41,7 +41,8 @@ nor python-control's ``place`` (all poles) gives these gains. For a rigid joint 
 and the elastic joint's gains tend to it as K grows. The other two roots of an elastic joint are what the
 two gains leave (near the joint's resonance); a bandwidth at which one of them is not in the left half-plane,
 or is slower than the placed pair (|s| < ω: the stated bandwidth would not be the loop's), is refused with
-one line: on one link of 0.5 m, 1 kg, J = 0.1 kg·m², K = 500 N·m/rad that is beyond about 12 Hz.
+one line: on one link of 0.5 m, 1 kg (lc = 0.25 m, I = 0.02 kg·m²), J = 0.1 kg·m², K = 500 N·m/rad that is
+beyond about 12 Hz (its locked-rotor frequency is 12.4 Hz).
 
 At rest the link sags by about K⁻¹g(q_d): the law commands the rotor to q_d, not to q_d + K⁻¹g(q_d) (that
 would need (I + K_p K⁻¹) g(q_d) fed forward); the learner removes this static error with the rest.
