@@ -1,7 +1,7 @@
 """A battery of bad inputs across the commands: each gives exit 2 (3 for divergence) and one line, never a traceback.
 
-(`flexilc learn-step`'s bad measured files are in tests/apps/test_learn_step.py; the first run cases in
-tests/cli/test_run.py.)
+(`flexilc learn-step`'s bad measured files are in tests/apps/test_learn_step.py; one case through the
+installed console script in tests/cli/test_run.py.)
 """
 
 import json
@@ -42,6 +42,16 @@ RUN = [  # (overrides, words the one line must contain)
     (["learner.B=[[1,2,3]]"], "learner.B"),
     (["learner._target_=no.such.Class"], "no.such.Class"),
     (["seed=-1"], "seed"),
+    (["trails=3"], "trails"),
+    (["trials=abc"], "abc"),
+    (["trials=0"], "trials"),
+    (["plant.m1=-0.5"], "plant.m1"),
+    (["plant.K=[1000,-5]"], "plant.K[1]"),
+    (["+plant.m3=1"], "plant.m3"),
+    (["sim.dt=-0.001"], "sim.dt"),
+    (["sim.dt=3.0"], "sim.dt"),
+    (["learner.order=2"], "learner.A"),
+    (["learner.kind=newton"], "learner.kind"),
     # issue 20, items 8 and 9: each line as the user now reads it
     (["sim.dt=1"], "sim.dt = 1 s is beyond the RK4 stability limit of this closed loop, 0.0326 s (its fastest mode "
                    "is 89.95 rad/s); sim.dt is in seconds: did you mean 0.001?"),

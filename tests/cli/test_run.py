@@ -34,25 +34,13 @@ def test_run_writes_histories_snapshot_and_run_info(tmp_path):
     assert not (out / "flexilc.log").exists()   # Hydra's job log would stay empty (conf/config.yaml)
 
 
-@pytest.mark.parametrize("override,named", [
-    ("learner=fourth_order", "learner has no option 'fourth_order'"),
-    ("trails=3", "trails"),
-    ("trials=abc", "abc"),
-    ("plant.m1=-0.5", "plant.m1"),
-    ("plant.K=[1000,-5]", "plant.K[1]"),
-    ("sim.dt=-0.001", "sim.dt"),
-    ("sim.dt=3.0", "sim.dt"),
-    ("trials=0", "trials"),
-    ("learner.order=2", "learner.A"),
-    ("+plant.m3=1", "plant.m3"),
-    ("seed=-1", "seed"),
-    ("learner.kind=newton", "learner.kind"),
-])
-def test_bad_input_exits_2_with_one_line_naming_it(tmp_path, override, named):
-    res = flexilc("run", override, f"hydra.run.dir={tmp_path / 'bad'}")
+def test_a_bad_input_through_the_console_script_exits_2_with_one_line_naming_it(tmp_path):
+    """The installed script's path for a user mistake (the battery of them runs in this process:
+    tests/cli/test_bad_inputs.py)."""
+    res = flexilc("run", "learner=fourth_order", f"hydra.run.dir={tmp_path / 'bad'}")
     assert res.returncode == 2
     lines = res.stderr.strip().splitlines()
-    assert len(lines) == 1 and named in lines[0] and "Traceback" not in res.stderr, res.stderr
+    assert len(lines) == 1 and "learner has no option 'fourth_order'" in lines[0] and "Traceback" not in res.stderr, res.stderr
 
 
 def closing(res):
