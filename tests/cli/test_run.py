@@ -1,4 +1,5 @@
-"""`flexilc run` end to end, through the installed console script and real Hydra."""
+"""`flexilc run` end to end through real Typer and Hydra: in this process (:func:`tests.helpers.cli.cli_result`),
+and, where the child process is the point (the installed console script, concurrent runs), as one (marked e2e)."""
 
 import json
 import subprocess
@@ -8,13 +9,16 @@ import numpy as np
 import pandas as pd
 import pytest
 
-pytestmark = pytest.mark.e2e  # the installed console script in child processes
+from tests.helpers.cli import cli_result
+
+e2e = pytest.mark.e2e  # the installed console script in a child process
 
 
 def flexilc(*args, cwd=None):
     return subprocess.run(["flexilc", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
+@e2e
 def test_run_writes_histories_snapshot_and_run_info(tmp_path):
     out = tmp_path / "run"
     res = flexilc("run", "scenario=disturbance", "learner=third_order", "trials=3", f"hydra.run.dir={out}")
@@ -34,6 +38,7 @@ def test_run_writes_histories_snapshot_and_run_info(tmp_path):
     assert not (out / "flexilc.log").exists()   # Hydra's job log would stay empty (conf/config.yaml)
 
 
+@e2e
 def test_a_bad_input_through_the_console_script_exits_2_with_one_line_naming_it(tmp_path):
     """The installed script's path for a user mistake (the battery of them runs in this process:
     tests/cli/test_bad_inputs.py)."""
@@ -47,13 +52,13 @@ def closing(res):
     return [line for line in res.stdout.splitlines() if not line.startswith("[")]  # without Hydra's log lines
 
 
-def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(tmp_path):
+def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(capsys, tmp_path):
     """The paper's law on the default arm: max|e_q| grows from trial 1; the closing lines say so, per joint
     with the ratio (as summary.parquet has it), point to the README section that explains it and to a
     learner that converges, and name the two commands that look at the run, which work on it."""
     from flexilc.cli.run_job import WHY_SECTION
     out = tmp_path / "run"
-    res = flexilc("run", "trials=3", "output.progress=never", f"hydra.run.dir={out}")
+    res = cli_result(capsys, "run", "trials=3", "output.progress=never", f"hydra.run.dir={out}")
     assert res.returncode == 0, res.stderr
     lines = closing(res)
     summary = pd.read_parquet(out / "summary.parquet").sort_values(["trial", "joint"])
@@ -69,17 +74,18 @@ def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(tmp_path):
     readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
     assert f"\n## {WHY_SECTION}\n" in readme and "Why the paper's laws fail on this plant" in readme
     figures_command = lines[-1].removeprefix("  look at it: ").split(", ")[0]  # flexilc figures OUT
-    figures = flexilc(*figures_command.split()[1:])
+    figures = cli_result(capsys, *figures_command.split()[1:])
     assert figures.returncode == 0 and (out / "figures").is_dir(), figures.stderr
 
 
-def test_a_falling_error_is_said_so_and_quiet_keeps_one_line(tmp_path):
-    res = flexilc("run", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'a'}")
+def test_a_falling_error_is_said_so_and_quiet_keeps_one_line(capsys, tmp_path):
+    res = cli_result(capsys, "run", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'a'}")
     assert res.returncode == 0, res.stderr
     lines = closing(res)
     assert len(lines) == 3 and lines[1].endswith(": the error fell") and "README" not in res.stdout
     assert lines[2] == f"  look at it: flexilc figures {tmp_path / 'a'}"  # no run.rrd: no `flexilc view`
-    res = flexilc("run", "--quiet", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'b'}")
+    res = cli_result(capsys, "run", "--quiet", "learner=pd_q_first", "trials=3", "output.rerun=false",
+                     f"hydra.run.dir={tmp_path / 'b'}")
     assert res.returncode == 0, res.stderr
     last = json.loads((tmp_path / "b" / "run.json").read_text())["max_abs_e_q_last"]
     assert closing(res) == [f"flexilc: pd_q_first/nominal: 3 trials complete, max|e_q| at trial 3 = "
@@ -98,9 +104,9 @@ def test_the_verdict_names_the_joints_that_grew():
                    "joint 2 0.3 rad", "  look at it: flexilc figures D, flexilc view D"]
 
 
-def test_paper_literal_feedback_diverges_with_status_3(tmp_path):
+def test_paper_literal_feedback_diverges_with_status_3(capsys, tmp_path):
     out = tmp_path / "div"
-    res = flexilc("run", "feedback=paper_literal", f"hydra.run.dir={out}")
+    res = cli_result(capsys, "run", "feedback=paper_literal", f"hydra.run.dir={out}")
     assert res.returncode == 3
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "diverged" in lines[0] and "trial 1" in lines[0], res.stderr
@@ -109,19 +115,22 @@ def test_paper_literal_feedback_diverges_with_status_3(tmp_path):
     assert info["trials_completed"] == 0
 
 
-def test_cfg_job_prints_the_config_without_running(tmp_path):
-    res = flexilc("run", "--cfg", "job", "learner=first_order", cwd=tmp_path)
+def test_cfg_job_prints_the_config_without_running(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = cli_result(capsys, "run", "--cfg", "job", "learner=first_order")
     assert res.returncode == 0 and "name: first_order" in res.stdout
     assert not (tmp_path / "outputs").exists()
 
 
-def test_default_run_lands_in_outputs(tmp_path):
-    res = flexilc("run", "trials=1", "output.rerun=false", cwd=tmp_path)
+def test_default_run_lands_in_outputs(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    res = cli_result(capsys, "run", "trials=1", "output.rerun=false")
     assert res.returncode == 0, res.stderr
     runs = list((tmp_path / "outputs" / "runs").iterdir())
     assert len(runs) == 1 and (runs[0] / "errors.parquet").exists()
 
 
+@e2e
 def test_two_runs_started_together_get_their_own_folders(tmp_path):
     """Run folders carry microseconds: two runs in the same second no longer share (and lose) one."""
     args = ["flexilc", "run", "output.rerun=false", "output.progress=never"]
@@ -133,9 +142,9 @@ def test_two_runs_started_together_get_their_own_folders(tmp_path):
     assert sorted(len(pd.read_parquet(r / "summary.parquet")) for r in runs) == [2, 4]  # 1 and 2 trials x 2 joints
 
 
-def test_multirun_writes_six_result_sets(tmp_path):
+def test_multirun_writes_six_result_sets(capsys, tmp_path):
     sweep = tmp_path / "sweep"
-    res = flexilc("run", "-m", "learner=first_order,third_order", "scenario=nominal,initial_error,disturbance",
+    res = cli_result(capsys, "run", "-m", "learner=first_order,third_order", "scenario=nominal,initial_error,disturbance",
                   "trials=2", "output.rerun=false", f"hydra.sweep.dir={sweep}")
     assert res.returncode == 0, res.stderr
     dirs = sorted(p for p in sweep.iterdir() if p.is_dir())
@@ -150,9 +159,9 @@ def test_multirun_writes_six_result_sets(tmp_path):
     assert len(closing(res)) == 6 and all(" trials complete, max|e_q| at trial 2 = " in line for line in closing(res))
 
 
-def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(tmp_path):
+def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(capsys, tmp_path):
     """Order 6 at 0.4 Hz had a (b, a) pole of modulus 1.0017; in second-order sections it is a sound filter."""
-    res = flexilc("run", "learner=pd_q_first", "learner.q_filter.order=6", "learner.q_filter.cutoff_hz=0.4",
+    res = cli_result(capsys, "run", "learner=pd_q_first", "learner.q_filter.order=6", "learner.q_filter.cutoff_hz=0.4",
                   "trials=5", "output.rerun=false", f"hydra.run.dir={tmp_path}")
     assert res.returncode == 0, res.stderr
     summary = pd.read_parquet(tmp_path / "summary.parquet")
@@ -160,14 +169,14 @@ def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(tmp_pat
     assert np.isfinite(peak).all() and peak.iloc[-1] < peak.iloc[0]
 
 
-def test_bench_on_a_diverging_loop_exits_3_not_nan():
-    res = flexilc("bench", "--repeats", "5", "feedback=paper_literal")
+def test_bench_on_a_diverging_loop_exits_3_not_nan(capsys):
+    res = cli_result(capsys, "bench", "--repeats", "5", "feedback=paper_literal")
     assert res.returncode == 3 and res.stdout == "" and "diverged" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
 
 
-def test_bench_prints_one_json_object():
-    res = flexilc("bench", "--repeats", "5")
+def test_bench_prints_one_json_object(capsys):
+    res = cli_result(capsys, "bench", "--repeats", "5")
     assert res.returncode == 0, res.stderr
     data = json.loads(res.stdout)
     assert data["trial_ms"] > 0 and data["samples"] == 3001
@@ -175,20 +184,19 @@ def test_bench_prints_one_json_object():
         assert data["c_max_abs_diff"] < 1e-9 and data["ratio_to_c"] > 0
 
 
-def test_eq9_violation_is_a_warning_in_stderr_and_run_json(tmp_path):
+def test_eq9_violation_is_a_warning_in_stderr_and_run_json(capsys, tmp_path):
     out = tmp_path / "eq9"
-    res = flexilc("run", "learner=first_order", "learner.A=[0.95]", "trials=2", "output.rerun=false",
+    res = cli_result(capsys, "run", "learner=first_order", "learner.A=[0.95]", "trials=2", "output.rerun=false",
                   f"hydra.run.dir={out}")
     assert res.returncode == 0, res.stderr
     assert "eq. 9 does not hold" in res.stderr
     assert "eq. 9" in json.loads((out / "run.json").read_text())["warnings"][0]
 
 
-@pytest.mark.slow  # CI time: see pyproject's slow marker
-def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(tmp_path):
+def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(capsys, tmp_path):
     """20 trials with noise cross a row-group boundary (16 trials); both files read back equal, bit for bit."""
     for name in ("a", "b"):
-        res = flexilc("run", "scenario=disturbance", "learner=pd_q_first", "trials=20", "output.rerun=false",
+        res = cli_result(capsys, "run", "scenario=disturbance", "learner=pd_q_first", "trials=20", "output.rerun=false",
                       f"hydra.run.dir={tmp_path / name}")
         assert res.returncode == 0, res.stderr
     for table in ("errors.parquet", "summary.parquet"):
@@ -198,14 +206,14 @@ def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(tmp_pat
 
 
 @pytest.mark.parametrize("level,errors_figure", [("summary", False), ("last", True)])
-def test_figures_follow_the_output_level(tmp_path, level, errors_figure):
+def test_figures_follow_the_output_level(capsys, tmp_path, level, errors_figure):
     run = tmp_path / "run"
-    res = flexilc("run", "learner=first_order", "trials=3", f"output.histories={level}", "output.rerun=false",
+    res = cli_result(capsys, "run", "learner=first_order", "trials=3", f"output.histories={level}", "output.rerun=false",
                   f"hydra.run.dir={run}")
     assert res.returncode == 0, res.stderr
     assert json.loads((run / "run.json").read_text())["histories"] == level
     assert (run / "errors.parquet").exists() == errors_figure
-    res = flexilc("figures", str(run), "--out", str(tmp_path / "fig"))
+    res = cli_result(capsys, "figures", str(run), "--out", str(tmp_path / "fig"))
     assert res.returncode == 0, res.stderr
     names = {p.name for p in (tmp_path / "fig").iterdir()}
     assert "convergence_nominal_first_order.png" in names  # the only one of its family: named after it
