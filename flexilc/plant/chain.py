@@ -5,9 +5,9 @@
     M(q)\\ddot q + c(q,\\dot q) + g(q) + K(q-\\theta) + F_1\\dot q = 0, \\qquad
     J\\ddot\\theta - K(q-\\theta) + F_m\\dot\\theta = u
 
-The rigid-body terms come from a recursive Newton–Euler pass (:func:`rnea`) over the chain in
-world coordinates: c + g is one pass with ddq = 0, and column j of M a pass with dq = 0,
-ddq = e_j and no gravity; M ddq = r is then solved by Cholesky. The chain is given as
+The rigid-body terms come from one forward and one backward pass over the chain in world
+coordinates (:func:`rigid_terms`): c + g by recursive Newton–Euler with ddq = 0 and M by the
+composite-rigid-body algorithm, in O(n²); M ddq = r is then solved by Cholesky. The chain is given as
 Pinocchio gives it (and the tests compare with ``pin.rnea`` / ``pin.aba``): for each joint i,
 its placement in the frame of joint i − 1 (rotation and translation), its unit axis in its own
 frame, and the mass, centre of mass and inertia about the centre of mass of the body it moves,
@@ -21,191 +21,209 @@ import re
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numba import njit
+from numba import carray, njit, types
+from numba.extending import intrinsic
 
 from flexilc.errors import ConfigError
 from flexilc.jit import njit_cached
 
-#: Kernel vector layout: n, gravity (3), then per joint ROT (9, row-major), POS (3), AXIS (3),
-#: MASS (1), COM (3), INERTIA (9); then J, K, F1, Fm (n each). See :meth:`ElasticChain.kernel_params`.
-HEAD, PER_JOINT = 4, 28
-ROT, POS, AXIS, MASS, COM, INERTIA = 0, 9, 12, 15, 16, 19
+#: Kernel vector layout: n, gravity (3), then per joint the rotation of the frame after joint i in the
+#: frame of body i − 1 as P R_a(q) = A0 + cos q A1 + sin q A2 (three 3 × 3, row-major; P the placement
+#: rotation, R_a(q) the turn about the unit axis a: A0 = P a aᵀ, A1 = P − A0, A2 = P [a]×), the axis P a
+#: (3) and the placement translation (3), both in the frame of body i − 1, then MASS (1), COM (3) and the
+#: INERTIA about the centre of mass (6: xx, xy, xz, yy, yz, zz) of body i in its frame; then J, K, F1, Fm
+#: (n each). See :meth:`ElasticChain.kernel_params`.
+HEAD, PER_JOINT = 4, 43
+A0, A1, A2, AXIS, POS, MASS, COM, INERTIA = 0, 9, 18, 27, 30, 33, 34, 37
+#: Columns of the per-body work array of :func:`rigid_terms`, shape (n, 23 + n): the joint's motion
+#: subspace S = (z, o × z), the body's spatial inertia about the world origin (mass, first moment h = m c,
+#: rotational inertia, 6 as INERTIA), the force f = I a + v ×* I v of the bias pass, then the outputs:
+#: b_i = (c + g)_i and row i of M.
+W_S, W_MASS, W_H, W_IO, W_F, W_B, W_M = 0, 6, 7, 10, 16, 22, 23
 
 
-@njit_cached(error_model="numpy")
-def _kinematics(p, q, R, o, z, r, Iw, Rj, Rq):
-    """World pose of every joint frame for link angles q (rad, shape (n,)).
-
-    Fills R (n, 3, 3) rotations, o (n, 3) joint origins, z (n, 3) joint axes, r (n, 3) centre of
-    mass minus origin (m) and Iw (n, 3, 3) inertias about the centre of mass (kg·m²), world frame;
-    Rj and Rq (3, 3) are work arrays.
-    """
-    n = int(p[0])
-    for i in range(n):
-        b = HEAD + PER_JOINT * i
-        for a in range(3):  # frame of joint i before its rotation: joint i − 1's frame times the placement
-            if i == 0:
-                o[i, a] = p[b + POS + a]
-                for c in range(3):
-                    Rj[a, c] = p[b + ROT + 3 * a + c]
-            else:
-                o[i, a] = o[i - 1, a]
-                for c in range(3):
-                    o[i, a] += R[i - 1, a, c] * p[b + POS + c]
-                    s = 0.0
-                    for m in range(3):
-                        s += R[i - 1, a, m] * p[b + ROT + 3 * m + c]
-                    Rj[a, c] = s
-        ax, ay, az = p[b + AXIS], p[b + AXIS + 1], p[b + AXIS + 2]
-        cq, sq = np.cos(q[i]), np.sin(q[i])
-        w = 1.0 - cq
-        Rq[0, 0], Rq[0, 1], Rq[0, 2] = cq + ax * ax * w, ax * ay * w - az * sq, ax * az * w + ay * sq
-        Rq[1, 0], Rq[1, 1], Rq[1, 2] = ay * ax * w + az * sq, cq + ay * ay * w, ay * az * w - ax * sq
-        Rq[2, 0], Rq[2, 1], Rq[2, 2] = az * ax * w - ay * sq, az * ay * w + ax * sq, cq + az * az * w
-        for a in range(3):
-            for c in range(3):
-                s = 0.0
-                for m in range(3):
-                    s += Rj[a, m] * Rq[m, c]
-                R[i, a, c] = s
-        for a in range(3):
-            z[i, a] = Rj[a, 0] * ax + Rj[a, 1] * ay + Rj[a, 2] * az
-            r[i, a] = R[i, a, 0] * p[b + COM] + R[i, a, 1] * p[b + COM + 1] + R[i, a, 2] * p[b + COM + 2]
-        for a in range(3):  # Iw = R I Rᵀ
-            for c in range(3):
-                s = 0.0
-                for m in range(3):
-                    for k in range(3):
-                        s += R[i, a, m] * p[b + INERTIA + 3 * m + k] * R[i, c, k]
-                Iw[i, a, c] = s
+@intrinsic
+def _stack_doubles(typingctx, size):
+    """A pointer to ``size`` float64 on the stack of the calling compiled function, valid until it returns:
+    work memory without a heap allocation (``numba.carray`` makes it an array)."""
+    def codegen(context, builder, signature, args):
+        return builder.alloca(context.get_value_type(types.float64), size=args[0])
+    return types.CPointer(types.float64)(types.intp), codegen
 
 
 @njit(inline="always")
-def _cross(a, b, out):
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
+def _mv(R, x):
+    """R x for a 3 × 3 matrix R (9-tuple, row-major) and a 3-vector x (tuple)."""
+    return (R[0] * x[0] + R[1] * x[1] + R[2] * x[2], R[3] * x[0] + R[4] * x[1] + R[5] * x[2],
+            R[6] * x[0] + R[7] * x[1] + R[8] * x[2])
+
+
+@njit(inline="always")
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(inline="always")
+def _axpy(a, x, y):
+    """a x + y for 3-vectors."""
+    return (a * x[0] + y[0], a * x[1] + y[1], a * x[2] + y[2])
+
+
+@njit(inline="always")
+def _turn(p, k, c, s):
+    """A0 + c A1 + s A2 of joint block k of ``p`` (9-tuple, row-major): body i's rotation in body i − 1's frame."""
+    return (p[k + A0] + c * p[k + A1] + s * p[k + A2], p[k + A0 + 1] + c * p[k + A1 + 1] + s * p[k + A2 + 1],
+            p[k + A0 + 2] + c * p[k + A1 + 2] + s * p[k + A2 + 2], p[k + A0 + 3] + c * p[k + A1 + 3] + s * p[k + A2 + 3],
+            p[k + A0 + 4] + c * p[k + A1 + 4] + s * p[k + A2 + 4], p[k + A0 + 5] + c * p[k + A1 + 5] + s * p[k + A2 + 5],
+            p[k + A0 + 6] + c * p[k + A1 + 6] + s * p[k + A2 + 6], p[k + A0 + 7] + c * p[k + A1 + 7] + s * p[k + A2 + 7],
+            p[k + A0 + 8] + c * p[k + A1 + 8] + s * p[k + A2 + 8])
+
+
+@njit(inline="always")
+def _mm(A, B):
+    """A B for 3 × 3 matrices (9-tuples, row-major)."""
+    c0, c1, c2 = _mv(A, (B[0], B[3], B[6])), _mv(A, (B[1], B[4], B[7])), _mv(A, (B[2], B[5], B[8]))
+    return (c0[0], c1[0], c2[0], c0[1], c1[1], c2[1], c0[2], c1[2], c2[2])
+
+
+@njit(inline="always")
+def _spatial_inertia(R, o, p, k, W, i):
+    """Body i's spatial inertia about the world origin into row i of W: mass m, h = m c and
+    I_O = R I Rᵀ + m (|c|² 1 − c cᵀ), c the world centre of mass (body frame R at origin o)."""
+    m = p[k + MASS]
+    cw = _mv(R, (p[k + COM], p[k + COM + 1], p[k + COM + 2]))
+    c = (o[0] + cw[0], o[1] + cw[1], o[2] + cw[2])
+    Ixx, Ixy, Ixz, Iyy, Iyz, Izz = (p[k + INERTIA], p[k + INERTIA + 1], p[k + INERTIA + 2], p[k + INERTIA + 3],
+                                    p[k + INERTIA + 4], p[k + INERTIA + 5])
+    r0, r1, r2 = (R[0], R[1], R[2]), (R[3], R[4], R[5]), (R[6], R[7], R[8])
+    t0 = (Ixx * r0[0] + Ixy * r0[1] + Ixz * r0[2], Ixy * r0[0] + Iyy * r0[1] + Iyz * r0[2],
+          Ixz * r0[0] + Iyz * r0[1] + Izz * r0[2])  # I times row a of R, for a = 0, 1, 2
+    t1 = (Ixx * r1[0] + Ixy * r1[1] + Ixz * r1[2], Ixy * r1[0] + Iyy * r1[1] + Iyz * r1[2],
+          Ixz * r1[0] + Iyz * r1[1] + Izz * r1[2])
+    t2 = (Ixx * r2[0] + Ixy * r2[1] + Ixz * r2[2], Ixy * r2[0] + Iyy * r2[1] + Iyz * r2[2],
+          Ixz * r2[0] + Iyz * r2[1] + Izz * r2[2])
+    cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+    W[i, W_MASS] = m
+    W[i, W_H], W[i, W_H + 1], W[i, W_H + 2] = m * c[0], m * c[1], m * c[2]
+    W[i, W_IO] = r0[0] * t0[0] + r0[1] * t0[1] + r0[2] * t0[2] + m * (cc - c[0] * c[0])
+    W[i, W_IO + 1] = r0[0] * t1[0] + r0[1] * t1[1] + r0[2] * t1[2] - m * c[0] * c[1]
+    W[i, W_IO + 2] = r0[0] * t2[0] + r0[1] * t2[1] + r0[2] * t2[2] - m * c[0] * c[2]
+    W[i, W_IO + 3] = r1[0] * t1[0] + r1[1] * t1[1] + r1[2] * t1[2] + m * (cc - c[1] * c[1])
+    W[i, W_IO + 4] = r1[0] * t2[0] + r1[1] * t2[1] + r1[2] * t2[2] - m * c[1] * c[2]
+    W[i, W_IO + 5] = r2[0] * t2[0] + r2[1] * t2[1] + r2[2] * t2[2] + m * (cc - c[2] * c[2])
+
+
+@njit(inline="always")
+def _inertia_times(W, i, w, v):
+    """(n, f) = I (w, v) for the spatial inertia in row i of W and the motion (w, v): the momentum about the
+    world origin, n = I_O w + h × v, f = m v − h × w."""
+    h = (W[i, W_H], W[i, W_H + 1], W[i, W_H + 2])
+    hv, hw = _cross(h, v), _cross(h, w)
+    I0, I1, I2, I3, I4, I5 = (W[i, W_IO], W[i, W_IO + 1], W[i, W_IO + 2], W[i, W_IO + 3], W[i, W_IO + 4],
+                              W[i, W_IO + 5])
+    m = W[i, W_MASS]
+    return ((I0 * w[0] + I1 * w[1] + I2 * w[2] + hv[0], I1 * w[0] + I3 * w[1] + I4 * w[2] + hv[1],
+             I2 * w[0] + I4 * w[1] + I5 * w[2] + hv[2]),
+            (m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]))
 
 
 @njit_cached(error_model="numpy")
-def rnea(p, o, z, r, Iw, dq, ddq, gravity_on, tau, F, N, work):
-    """Joint torques τ = M(q) ddq + c(q, dq) + g(q) (gravity only if ``gravity_on``), N·m, into ``tau``.
+def rigid_terms(p, x, W):
+    """M(q) (n, n), kg·m², and b = c(q, dq) + g(q) (n,), N·m, into columns ``W_M:`` and ``W_B`` of ``W``, in O(n²).
 
-    ``o, z, r, Iw`` from :func:`_kinematics` at q; ``F`` and ``N`` (n, 3) are work arrays
-    (force and moment about the centre of mass of each body), ``work`` (8, 3) another.
+    Spatial vectors (angular, linear) about the world origin in world coordinates, so that no
+    transform is needed between bodies. Forward over the bodies: the world pose, the joint's motion
+    subspace S_i = (z_i, o_i × z_i), the body's spatial inertia I_i, its velocity v_i = v_{i−1} + S_i dq_i,
+    its acceleration with ddq = 0 and gravity as a base acceleration, a_i = a_{i−1} + v_i × S_i dq_i
+    (a_0 = (0, −g)), and the force f_i = I_i a_i + v_i ×* I_i v_i (Newton–Euler). Backward: the forces
+    summed over the bodies beyond joint j give b_j = S_jᵀ Σ_{k≥j} f_k (RNEA), the composite inertia
+    I^c_j = Σ_{k≥j} I_k gives M_ij = S_iᵀ I^c_j S_j for i ≤ j (CRBA; Featherstone, Rigid Body Dynamics
+    Algorithms, 2008, §5.3 and §6.2, in base coordinates). ``x`` holds (q, dq) in its first 2n entries
+    (a state); ``W`` has shape (n, 23 + n), work and outputs (columns ``W_*``).
     """
     n = int(p[0])
-    w, dw, ao, tmp, tmp2, zq, f, nm = work[0], work[1], work[2], work[3], work[4], work[5], work[6], work[7]
-    work[:] = 0.0
-    if gravity_on:
-        for a in range(3):
-            ao[a] = -p[1 + a]
+    R = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    o = w = v = aw = (0.0, 0.0, 0.0)
+    av = (-p[1], -p[2], -p[3])
     for i in range(n):
-        if i > 0:  # acceleration of o_i, a point of body i − 1
-            for a in range(3):
-                tmp2[a] = o[i, a] - o[i - 1, a]
-            _cross(dw, tmp2, tmp)
-            for a in range(3):
-                ao[a] += tmp[a]
-            _cross(w, tmp2, tmp)
-            _cross(w, tmp, tmp2)
-            for a in range(3):
-                ao[a] += tmp2[a]
+        k = HEAD + PER_JOINT * i
+        pos = (p[k + POS], p[k + POS + 1], p[k + POS + 2])
+        z = (p[k + AXIS], p[k + AXIS + 1], p[k + AXIS + 2])
+        G = _turn(p, k, np.cos(x[i]), np.sin(x[i]))
+        if i == 0:  # the base frame is the world's
+            o, R = pos, G
+        else:
+            o, z, R = _axpy(1.0, o, _mv(R, pos)), _mv(R, z), _mm(R, G)
+        _spatial_inertia(R, o, p, k, W, i)
+        oz = _cross(o, z)
+        W[i, W_S], W[i, W_S + 1], W[i, W_S + 2], W[i, W_S + 3], W[i, W_S + 4], W[i, W_S + 5] = (
+            z[0], z[1], z[2], oz[0], oz[1], oz[2])
+        dq = x[n + i]
+        w, v = _axpy(dq, z, w), _axpy(dq, oz, v)
+        zq, ozq = (z[0] * dq, z[1] * dq, z[2] * dq), (oz[0] * dq, oz[1] * dq, oz[2] * dq)
+        aw = _axpy(1.0, aw, _cross(w, zq))  # a += v × S dq, the spatial cross product
+        av = _axpy(1.0, av, _axpy(1.0, _cross(w, ozq), _cross(v, zq)))
+        na, fa = _inertia_times(W, i, aw, av)
+        nv, fv = _inertia_times(W, i, w, v)
+        wn, vf, wf = _cross(w, nv), _cross(v, fv), _cross(w, fv)  # v ×* (nv, fv) = (w × nv + v × fv, w × fv)
         for a in range(3):
-            zq[a] = z[i, a] * dq[i]
-        _cross(w, zq, tmp)
-        for a in range(3):
-            dw[a] += z[i, a] * ddq[i] + tmp[a]
-            w[a] += zq[a]
-        _cross(dw, r[i], tmp)
-        for a in range(3):
-            F[i, a] = ao[a] + tmp[a]
-        _cross(w, r[i], tmp)
-        _cross(w, tmp, tmp2)
-        m = p[HEAD + PER_JOINT * i + MASS]
-        for a in range(3):
-            F[i, a] = m * (F[i, a] + tmp2[a])
-            tmp[a] = Iw[i, a, 0] * w[0] + Iw[i, a, 1] * w[1] + Iw[i, a, 2] * w[2]
-        _cross(w, tmp, tmp2)
-        for a in range(3):
-            N[i, a] = Iw[i, a, 0] * dw[0] + Iw[i, a, 1] * dw[1] + Iw[i, a, 2] * dw[2] + tmp2[a]
-    # f, nm: force and moment (about o_{i+1}) that body i + 1 takes from body i
-    for i in range(n - 1, -1, -1):
-        if i < n - 1:
-            for a in range(3):
-                tmp2[a] = o[i + 1, a] - o[i, a]
-            _cross(tmp2, f, tmp)
-            for a in range(3):
-                nm[a] += tmp[a]
-        _cross(r[i], F[i], tmp)
-        for a in range(3):
-            nm[a] += N[i, a] + tmp[a]
-            f[a] += F[i, a]
-        tau[i] = z[i, 0] * nm[0] + z[i, 1] * nm[1] + z[i, 2] * nm[2]
-
-
-def workspace_size(n: int) -> int:
-    """Length of the flat work array that :func:`rigid_terms` needs for n joints."""
-    return n * (9 + 9 + 3 * 5) + 3 * n + 8 * 3 + 18
-
-
-@njit_cached(error_model="numpy")
-def rigid_terms(p, q, dq, M, b, ws):
-    """M(q) (n, n), kg·m², and b = c(q, dq) + g(q) (n,), N·m, written into ``M`` and ``b``;
-    ``ws`` is a flat work array of :func:`workspace_size` (n) entries (one allocation per call site)."""
-    n = int(p[0])
-    R, Iw = ws[0:9 * n].reshape((n, 3, 3)), ws[9 * n:18 * n].reshape((n, 3, 3))
-    o, z, r = ws[18 * n:21 * n].reshape((n, 3)), ws[21 * n:24 * n].reshape((n, 3)), ws[24 * n:27 * n].reshape((n, 3))
-    F, N = ws[27 * n:30 * n].reshape((n, 3)), ws[30 * n:33 * n].reshape((n, 3))
-    zero, e, col = ws[33 * n:34 * n], ws[34 * n:35 * n], ws[35 * n:36 * n]
-    work = ws[36 * n:36 * n + 24].reshape((8, 3))
-    Rj, Rq = ws[36 * n + 24:36 * n + 33].reshape((3, 3)), ws[36 * n + 33:36 * n + 42].reshape((3, 3))
-    _kinematics(p, q, R, o, z, r, Iw, Rj, Rq)
-    zero[:] = 0.0
-    e[:] = 0.0
-    rnea(p, o, z, r, Iw, dq, zero, True, b, F, N, work)
-    for j in range(n):
-        e[j] = 1.0
-        rnea(p, o, z, r, Iw, zero, e, False, col, F, N, work)
-        e[j] = 0.0
-        for i in range(n):
-            M[i, j] = col[i]
+            W[i, W_F + a] = na[a] + wn[a] + vf[a]
+            W[i, W_F + 3 + a] = fa[a] + wf[a]
+    Fn = Ff = hc = (0.0, 0.0, 0.0)
+    mc, I0, I1, I2, I3, I4, I5 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for j in range(n - 1, -1, -1):
+        Fn = (Fn[0] + W[j, W_F], Fn[1] + W[j, W_F + 1], Fn[2] + W[j, W_F + 2])
+        Ff = (Ff[0] + W[j, W_F + 3], Ff[1] + W[j, W_F + 4], Ff[2] + W[j, W_F + 5])
+        z, oz = (W[j, W_S], W[j, W_S + 1], W[j, W_S + 2]), (W[j, W_S + 3], W[j, W_S + 4], W[j, W_S + 5])
+        W[j, W_B] = z[0] * Fn[0] + z[1] * Fn[1] + z[2] * Fn[2] + oz[0] * Ff[0] + oz[1] * Ff[1] + oz[2] * Ff[2]
+        mc += W[j, W_MASS]
+        hc = (hc[0] + W[j, W_H], hc[1] + W[j, W_H + 1], hc[2] + W[j, W_H + 2])
+        I0, I1, I2 = I0 + W[j, W_IO], I1 + W[j, W_IO + 1], I2 + W[j, W_IO + 2]
+        I3, I4, I5 = I3 + W[j, W_IO + 3], I4 + W[j, W_IO + 4], I5 + W[j, W_IO + 5]
+        hv, hw = _cross(hc, oz), _cross(hc, z)  # (cn, cf) = I^c_j S_j
+        cn = (I0 * z[0] + I1 * z[1] + I2 * z[2] + hv[0], I1 * z[0] + I3 * z[1] + I4 * z[2] + hv[1],
+              I2 * z[0] + I4 * z[1] + I5 * z[2] + hv[2])
+        cf = (mc * oz[0] - hw[0], mc * oz[1] - hw[1], mc * oz[2] - hw[2])
+        for i in range(j + 1):
+            W[i, W_M + j] = (W[i, W_S] * cn[0] + W[i, W_S + 1] * cn[1] + W[i, W_S + 2] * cn[2]
+                             + W[i, W_S + 3] * cf[0] + W[i, W_S + 4] * cf[1] + W[i, W_S + 5] * cf[2])
+            W[j, W_M + i] = W[i, W_M + j]
 
 
 @njit_cached(error_model="numpy")
 def accel(p, x, u, ddq, ddth):
     """Link and rotor accelerations of the elastic chain for one state (same contract as
-    :func:`flexilc.plant.two_link.accel`): x (4n,), u (n,) N·m, outputs ddq and ddth (n,) rad/s²."""
+    :func:`flexilc.plant.two_link.accel`): x (4n,), u (n,) N·m, outputs ddq and ddth (n,) rad/s².
+
+    M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by Cholesky in place."""
     n = int(p[0])
-    q, dq = x[:n], x[n:2 * n]
-    buf = np.empty(n * n + n + 36 * n + 42)
-    M, b = buf[:n * n].reshape((n, n)), buf[n * n:n * n + n]
-    rigid_terms(p, q, dq, M, b, buf[n * n + n:])
+    W = carray(_stack_doubles(n * (W_M + n)), (n, W_M + n))
+    rigid_terms(p, x, W)
     off = HEAD + PER_JOINT * n
     for i in range(n):
         spring = p[off + n + i] * (x[2 * n + i] - x[i])
-        b[i] = spring - p[off + 2 * n + i] * dq[i] - b[i]
+        ddq[i] = spring - p[off + 2 * n + i] * x[n + i] - W[i, W_B]
         ddth[i] = (u[i] - spring - p[off + 3 * n + i] * x[3 * n + i]) / p[off + i]
-    for j in range(n):  # Cholesky M = L Lᵀ in place (lower triangle)
-        s = M[j, j]
+    for j in range(n):  # M = L Lᵀ, L into the lower triangle of M's columns
+        s = W[j, W_M + j]
         for k in range(j):
-            s -= M[j, k] * M[j, k]
-        M[j, j] = np.sqrt(s)
+            s -= W[j, W_M + k] * W[j, W_M + k]
+        W[j, W_M + j] = np.sqrt(s)
         for i in range(j + 1, n):
-            s = M[i, j]
+            s = W[i, W_M + j]
             for k in range(j):
-                s -= M[i, k] * M[j, k]
-            M[i, j] = s / M[j, j]
-    for i in range(n):
-        s = b[i]
+                s -= W[i, W_M + k] * W[j, W_M + k]
+            W[i, W_M + j] = s / W[j, W_M + j]
+    for i in range(n):  # L y = r, then Lᵀ ddq = y
+        s = ddq[i]
         for k in range(i):
-            s -= M[i, k] * ddq[k]
-        ddq[i] = s / M[i, i]
+            s -= W[i, W_M + k] * ddq[k]
+        ddq[i] = s / W[i, W_M + i]
     for i in range(n - 1, -1, -1):
         s = ddq[i]
         for k in range(i + 1, n):
-            s -= M[k, i] * ddq[k]
-        ddq[i] = s / M[i, i]
+            s -= W[k, W_M + i] * ddq[k]
+        ddq[i] = s / W[i, W_M + i]
 
 
 def _per_joint(name: str, value, n: int, positive: bool, size: str = "", none: str = "") -> tuple:
@@ -315,8 +333,18 @@ class ElasticChain:
         object.__setattr__(self, "F1", _per_joint("F1", self.F1 or 0.0, n, False))
         object.__setattr__(self, "Fm", _per_joint("Fm", self.Fm or 0.0, n, False))
         object.__setattr__(self, "u_max", torque_limits(self.u_max, n))
-        per_joint = np.concatenate([self.rotation.reshape(n, 9), self.translation, self.axis, self.mass[:, None],
-                                    self.com, self.inertia.reshape(n, 9)], axis=1)
+        scale = max(1.0, np.abs(self.inertia).max())
+        if not np.allclose(self.inertia, self.inertia.transpose(0, 2, 1), rtol=0, atol=1e-12 * scale):
+            raise ConfigError(f"plant {self.name}: inertias must be symmetric matrices")
+        a, P = self.axis, self.rotation
+        skew = np.zeros((n, 3, 3))
+        skew[:, 0, 1], skew[:, 0, 2], skew[:, 1, 2] = -a[:, 2], a[:, 1], -a[:, 0]
+        skew -= skew.transpose(0, 2, 1)
+        turn0 = P @ (a[:, :, None] * a[:, None, :])
+        upper = self.inertia[:, [0, 0, 0, 1, 1, 2], [0, 1, 2, 1, 2, 2]]
+        per_joint = np.concatenate([turn0.reshape(n, 9), (P - turn0).reshape(n, 9), (P @ skew).reshape(n, 9),
+                                    np.einsum("nij,nj->ni", P, a), self.translation, self.mass[:, None], self.com, upper],
+                                   axis=1)
         packed = np.concatenate([[n], self.g_world, per_joint.ravel(), self.J, self.K, self.F1, self.Fm])
         object.__setattr__(self, "_packed", np.ascontiguousarray(packed, dtype=np.float64))
         M = self.mass_matrix(np.zeros(n))
@@ -328,7 +356,7 @@ class ElasticChain:
         return len(self.mass)
 
     def kernel_params(self) -> np.ndarray:
-        """Parameters packed for :func:`accel`, shape (4 + 28 n + 4 n,)."""
+        """Parameters packed for :func:`accel`, shape (4 + 43 n + 4 n,) (layout: ``HEAD``, ``PER_JOINT``)."""
         return self._packed
 
     def scaled(self, factors: dict[str, float]) -> ElasticChain:
@@ -354,20 +382,20 @@ class ElasticChain:
                        F1=tuple(values["F1"]), Fm=tuple(values["Fm"]))
 
     # ---------------------------------------------------------- model terms (NumPy callers)
-    def _rigid(self, q, dq) -> tuple[np.ndarray, np.ndarray]:
+    def _rigid(self, q, dq) -> np.ndarray:
+        """The work array of :func:`rigid_terms` at (q, dq): M(q) in columns ``W_M:``, b in ``W_B``, h in ``W_H``."""
         n = self.n_joints
-        M, b = np.empty((n, n)), np.empty(n)
-        rigid_terms(self._packed, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(dq, dtype=float), M, b,
-                    np.empty(workspace_size(n)))
-        return M, b
+        W = np.empty((n, W_M + n))
+        rigid_terms(self._packed, np.concatenate([q, dq]).astype(np.float64), W)
+        return W
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """M(q), kg·m², shape (n, n)."""
-        return self._rigid(q, np.zeros(self.n_joints))[0]
+        return self._rigid(q, np.zeros(self.n_joints))[:, W_M:]
 
     def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """c(q, dq) + g(q), N·m, shape (n,)."""
-        return self._rigid(q, dq)[1]
+        return self._rigid(q, dq)[:, W_B]
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torques g(q), N·m, shape (n,)."""
@@ -381,11 +409,8 @@ class ElasticChain:
 
     def potential(self, q: np.ndarray) -> float:
         """Potential energy of the bodies, −Σ m_i g_world·c_i, J."""
-        n = self.n_joints
-        R, Iw = np.empty((n, 3, 3)), np.empty((n, 3, 3))
-        o, z, r = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
-        _kinematics(self._packed, np.ascontiguousarray(q, dtype=float), R, o, z, r, Iw, np.empty((3, 3)), np.empty((3, 3)))
-        return float(-np.sum(self.mass * ((o + r) @ self.g_world)))
+        h = self._rigid(q, np.zeros(self.n_joints))[:, W_H:W_H + 3]
+        return float(-np.sum(h @ self.g_world))
 
     def energy(self, x: np.ndarray) -> np.ndarray:
         """Total mechanical energy, J, for states of shape (..., 4n); constant for u = 0 without friction."""

@@ -1,5 +1,6 @@
 """The elastic serial chain (planar and URDF) against Pinocchio, energy, and the plant registry."""
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 pin = pytest.importorskip("pinocchio", reason="the urdf extra (pip install -e '.[urdf]') is not installed")
 
 from flexilc.errors import ConfigError  # noqa: E402
-from flexilc.plant import TwoLinkElastic  # noqa: E402
+from flexilc.plant import ElasticChain, TwoLinkElastic  # noqa: E402
 from flexilc.plant.planar import planar_chain  # noqa: E402
 from flexilc.plant.urdf import chain_from_model, load_model, urdf_chain  # noqa: E402
 from flexilc.reference.cosine import CosineReference  # noqa: E402
@@ -69,6 +70,46 @@ def test_energy_is_conserved_without_input_and_friction(which, ur5):
     E = chain.energy(res.x[::100])
     assert np.ptp(res.x[:, 0]) > 0.1, "the arm must move for the test to mean anything"
     assert np.max(np.abs(E - E[0])) / np.abs(E).max() < 1e-8
+
+
+def random_chain(rng, n):
+    """A chain with nothing aligned: random placement rotations and translations, unit axes in any
+    direction, full inertia tensors (positive definite) and gravity along no axis."""
+    rotation = np.array([pin.exp3(rng.normal(size=3)) for _ in range(n)])
+    axis = rng.normal(size=(n, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    A = rng.normal(size=(n, 3, 3)) * 0.1
+    inertia = A @ A.transpose(0, 2, 1) + 0.01 * np.eye(3)
+    return ElasticChain(rotation=rotation, translation=rng.uniform(-0.5, 0.5, (n, 3)), axis=axis,
+                        mass=rng.uniform(0.5, 3.0, n), com=rng.uniform(-0.2, 0.2, (n, 3)), inertia=inertia,
+                        g_world=np.array([1.0, -2.0, -9.5]), J=0.5, K=2e3, F1=0.3, Fm=0.1, name="random")
+
+
+@pytest.mark.parametrize("which", ["planar3", "ur5", "random7"])
+def test_link_accelerations_are_pinocchio_aba_to_1e_9(which, ur5, rng):
+    """The kernel's ddq (CRBA + Cholesky in world coordinates) against pin.aba with the joint torque
+    K(θ − q) − F1 dq (|θ − q| ≤ 0.02 rad): max abs difference ≤ 1e-9 rad/s² on 100 random states, here
+    also for a chain whose axes, placements and inertias are in general position."""
+    chain = {"planar3": lambda: planar_chain(**THREE_LINK), "ur5": lambda: ur5, "random7": lambda: random_chain(rng, 7)}[which]()
+    model = load_model(robot="ur5") if which == "ur5" else pinocchio_model(chain)
+    data = model.createData()
+    n, K, F1 = chain.n_joints, np.asarray(chain.K), np.asarray(chain.F1)
+    worst = 0.0
+    for _ in range(100):
+        q, dq = rng.uniform(-np.pi, np.pi, n), rng.uniform(-3, 3, n)
+        th = q + rng.uniform(-0.02, 0.02, n)
+        ddq, ddth = np.empty(n), np.empty(n)
+        chain.accel(chain.kernel_params(), np.concatenate([q, dq, th, rng.uniform(-3, 3, n)]), np.zeros(n), ddq, ddth)
+        worst = max(worst, np.abs(ddq - pin.aba(model, data, q, dq, K * (th - q) - F1 * dq)).max())
+    assert worst <= 1e-9
+
+
+def test_an_asymmetric_inertia_is_refused(rng):
+    chain = random_chain(rng, 2)
+    inertia = chain.inertia.copy()
+    inertia[1, 0, 2] += 1e-3
+    with pytest.raises(ConfigError, match="^plant random: inertias must be symmetric matrices$"):
+        replace(chain, inertia=inertia)
 
 
 def test_planar_chain_of_two_is_the_papers_arm(rng):
