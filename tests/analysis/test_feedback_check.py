@@ -15,8 +15,9 @@ ARM = ["plant=planar_chain", "plant.n=3", "plant.L=[0.6,0.5,0.3]", "plant.m=[1.0
 LINE = ("the feedback does not hold this arm on the reference before any learning: feedback.law=link_pd (k1=[100.0], "
         "k2=[10.0], k3=[200.0], signs=stabilising): linearised along q_d its closed loop is unstable (a pole at "
         "+2.12+14.8j 1/s at t = 1.5 s, growing 2x in 0.33 s); its predicted trial 1 (nominal model, v = 0) is off by "
-        "max|e_q| = [2.86, 2.17, 1.29] rad, beyond 50% of the move's size 1.83 rad; try feedback=designed (motor-side "
-        "PD placed on the nominal model, feedback.bandwidth_hz, feedback.damping)")
+        "max|e_q| = [2.86, 2.17, 1.29] rad, more than the move itself (1.83 rad: worse than an arm that stays at its "
+        "start); try feedback=designed (motor-side PD placed on the nominal model, feedback.bandwidth_hz, "
+        "feedback.damping)")
 
 
 @pytest.fixture(scope="module")
