@@ -172,9 +172,10 @@ def robustness_map(experiment, grid: RobustnessGrid, on_step: OnStep | None = No
     dict
         ``analysis.json``'s ``robustness``: ``learner``, the grid (``params``, ``factors``, ``pair``, ``trials``),
         ``points`` (each ``factors`` and :func:`evaluate_point`'s fields), ``ranges`` (parameter ->
-        :func:`verdict_range`), ``summary`` (:func:`summary_line`), ``method`` and ``time_s``.
+        :func:`verdict_range`), ``summary`` (:func:`summary_line`), ``method``, ``time_s`` (wall) and ``cpu_s``
+        (this process's CPU time, s).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     grid.check(experiment.nominal.plant)
     factor_sets = grid.points()
     steps = Steps(len(factor_sets), on_step)
@@ -193,4 +194,4 @@ def robustness_map(experiment, grid: RobustnessGrid, on_step: OnStep | None = No
                       "learner with its nominal model; verdict as for the nominal plant, ratio per trial = "
                       "(‖e_q,K‖₂ / ‖e_q,1‖₂)^(1/(K−1)) of the predicted norms",
             "points": points, "ranges": ranges, "summary": summary_line(name, grid, points, ranges),
-            "time_s": round(time.perf_counter() - t0, 3)}
+            "time_s": round(time.perf_counter() - t0, 3), "cpu_s": round(time.process_time() - c0, 3)}

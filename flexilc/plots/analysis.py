@@ -99,15 +99,14 @@ def _pair_panel(ax: plt.Axes, robustness: dict) -> None:
     grid = [p for p in robustness["points"] if set(p["factors"]) <= {a, b}]
     ratios = [p["ratio_per_trial"] for p in grid if p["ratio_per_trial"] is not None]
     norm = plt.Normalize(min(ratios, default=0.0), max(ratios, default=1.0))
-    for verdict, (marker, _, text) in VERDICT_MARKS.items():
+    for verdict, (marker, _, _) in VERDICT_MARKS.items():
         chosen = [p for p in grid if p["verdict"] == verdict]
         if not chosen:
             continue
         x = [p["factors"].get(a, 1.0) for p in chosen]
         y = [p["factors"].get(b, 1.0) for p in chosen]
         c = [np.nan if p["ratio_per_trial"] is None else p["ratio_per_trial"] for p in chosen]
-        art = ax.scatter(x, y, c=c, marker=marker, s=90, cmap="viridis", norm=norm, edgecolors="k", label=text,
-                         plotnonfinite=True)
+        art = ax.scatter(x, y, c=c, marker=marker, s=90, cmap="viridis", norm=norm, edgecolors="k", plotnonfinite=True)
     ax.set_xscale("log")
     ax.set_yscale("log")
     factors = robustness["factors"]
@@ -117,5 +116,4 @@ def _pair_panel(ax: plt.Axes, robustness: dict) -> None:
     ax.set_xlabel(f"{a} / nominal")
     ax.set_ylabel(f"{b} / nominal")
     ax.set_title(f"{a} and {b} together")
-    ax.figure.colorbar(art, ax=ax, label="predicted ratio per trial")
-    ax.legend(loc="best")
+    ax.figure.colorbar(art, ax=ax, label="predicted ratio per trial (markers: the verdicts, as on the left)")

@@ -50,8 +50,14 @@ def test_factor_one_reproduces_the_nominal_verdict_exactly(norm_optimal):
 def test_factor_one_reproduces_an_eq7_verdict_exactly_q_filter_reused():
     """pd_q_first: ρ by Arnoldi and ‖M_1‖₂ on the non-causal map, with the map's one Q-filter matrix."""
     exp = Experiment.from_overrides("learner=pd_q_first", SHORT)
-    result = exp.analyze(trials=K, robustness=RobustnessGrid(params=("K",), factors=(0.5,), trials=K))
+    calls = []
+    result = exp.analyze(trials=K, robustness=RobustnessGrid(params=("K",), factors=(0.5,), trials=K),
+                         on_step=lambda done, total, label: calls.append((done, total, label)))
     assert_nominal_point_is_the_nominal_verdict(result)
+    # one progress count over the nominal analysis and then the map's two points
+    total = calls[0][1]
+    assert [c[0] for c in calls] == list(range(total)) and {c[1] for c in calls} == {total}
+    assert [c[2] for c in calls[-2:]] == ["robustness map: nominal", "robustness map: K ×0.5"]
     assert result.robustness["points"][1]["monotonic_bound"] != result.monotonic_bound["value"]  # another plant
 
 
