@@ -2,7 +2,6 @@
 limits: analytic cases, a forward simulation of the torque found, and the report at the start of run and in analyze."""
 
 import json
-import subprocess
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -13,6 +12,7 @@ from flexilc.plant import TwoLinkElastic, planar_chain
 from flexilc.reference import CosineReference
 from flexilc.sim import ClosedLoop, TimeGrid
 from flexilc.sim.feedback import LinearFeedback
+from tests.helpers.cli import cli_result
 from tests.helpers.experiments import setup_for
 
 
@@ -78,13 +78,11 @@ def test_the_torque_found_drives_the_open_loop_arm_along_the_reference():
     assert res.ok and np.abs(res.x[:, :2] - q).max() < 1e-5  # 1.0e-6 rad measured; 2.7e-3 rad with u held from the step start
 
 
-@pytest.mark.e2e
-def test_twice_the_paper_speed_under_30_Nm_is_reported_by_analyze_and_at_the_start_of_run(tmp_path):
+def test_twice_the_paper_speed_under_30_Nm_is_reported_by_analyze_and_at_the_start_of_run(capsys, tmp_path):
     """Must-show 5: reference.omega=2.52 reference.t_end=1.25 plant.u_max=[30]: one warning line naming the joints,
     the time and the torque needed, in run (which goes on, exit 0) and analyze; the report in run.json, analysis.json."""
     args = ["reference.omega=2.52", "reference.t_end=1.25", "plant.u_max=[30]", "output.progress=never"]
-    runs = {cmd: subprocess.run(["flexilc", cmd, *args, *extra, f"hydra.run.dir={tmp_path / cmd}"], capture_output=True,
-                                text=True, timeout=600)
+    runs = {cmd: cli_result(capsys, cmd, *args, *extra, f"hydra.run.dir={tmp_path / cmd}")
             for cmd, extra in (("run", ["trials=1", "output.rerun=false"]),
                                ("analyze", ["learner=norm_optimal", "trials=2", "sim.T=1.5"]))}
     for res in runs.values():

@@ -1,19 +1,19 @@
+"""`flexilc analyze` through real Typer and Hydra, in this process."""
+
 import json
-import subprocess
 
 import pytest
 
-pytestmark = pytest.mark.e2e  # `flexilc analyze` in a child process
+from tests.helpers.cli import cli_result
 
 
 @pytest.mark.parametrize("learner,verdict,scenario,progress", [
     ("first_order", "does not converge", "nominal", "auto"),
     ("pd_q_first", "converges", "disturbance", "always")])
-def test_analyze_writes_analysis_json_with_a_verdict(tmp_path, learner, verdict, scenario, progress):
+def test_analyze_writes_analysis_json_with_a_verdict(capsys, tmp_path, learner, verdict, scenario, progress):
     out = tmp_path / learner
-    res = subprocess.run(["flexilc", "analyze", f"learner={learner}", f"scenario={scenario}", "sim.T=0.6", "trials=8",
-                          f"output.progress={progress}", f"hydra.run.dir={out}"],
-                         capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "analyze", f"learner={learner}", f"scenario={scenario}", "sim.T=0.6", "trials=8",
+                     f"output.progress={progress}", f"hydra.run.dir={out}")
     assert res.returncode == 0, res.stderr
     # the scenario is not analysed, and the output says so in one line
     note = [line for line in res.stdout.splitlines() if "is not analysed" in line]
@@ -36,9 +36,8 @@ def test_analyze_writes_analysis_json_with_a_verdict(tmp_path, learner, verdict,
     assert not (out / "flexilc.log").exists()   # Hydra's job log would stay empty (conf/config.yaml)
 
 
-def test_analyze_an_unstable_closed_loop_exits_3_with_one_line(tmp_path):
-    res = subprocess.run(["flexilc", "analyze", "feedback=paper_literal", f"hydra.run.dir={tmp_path / 'a'}"],
-                         capture_output=True, text=True, timeout=300)
+def test_analyze_an_unstable_closed_loop_exits_3_with_one_line(capsys, tmp_path):
+    res = cli_result(capsys, "analyze", "feedback=paper_literal", f"hydra.run.dir={tmp_path / 'a'}")
     assert res.returncode == 3
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and "no trajectory to linearise" in lines[0]

@@ -1,12 +1,13 @@
 """flexilc.Experiment: the README's Python example, run as written, equals the CLI bit for bit."""
 
 import re
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+
+from tests.helpers.cli import cli_result
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
@@ -18,8 +19,7 @@ def readme_python_example() -> str:
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
-@pytest.mark.e2e  # compared with `flexilc run` in a child process
-def test_readme_python_example_equals_the_cli(tmp_path, monkeypatch):
+def test_readme_python_example_equals_the_cli(capsys, tmp_path, monkeypatch):
     code = readme_python_example()
     overrides = re.search(r"Experiment\.from_overrides\((.*?)\)", code, re.S).group(1)
     overrides = re.findall(r'"([^"]+)"', overrides)
@@ -30,8 +30,7 @@ def test_readme_python_example_equals_the_cli(tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own example
     history, result = namespace["history"], namespace["result"]
     out = tmp_path / "cli"
-    res = subprocess.run(["flexilc", "run", *overrides, f"hydra.run.dir={out}", "output.rerun=false"],
-                         capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "run", *overrides, f"hydra.run.dir={out}", "output.rerun=false")
     assert res.returncode == 0, res.stderr
     cli = pd.read_parquet(out / "errors.parquet")
     pd.testing.assert_frame_equal(history.frame(), cli, check_exact=True)
