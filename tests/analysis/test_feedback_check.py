@@ -63,3 +63,15 @@ def test_learn_step_says_it_before_trial_1(capsys, tmp_path):
     code, err = cli(capsys, "learn-step", "--state", tmp_path / "s", "--out", tmp_path / "v1.csv", *ARM)
     assert code == 0 and err.strip().splitlines() == [f"flexilc: warning: {LINE}"], err
     assert (tmp_path / "v1.csv").exists()
+
+
+def test_a_stable_feedback_that_lets_the_arm_sag_beyond_the_move_is_flagged():
+    """The paper's arm held horizontal by eq. 3's PD without gravity compensation, asked for a 0.007 rad move:
+    the loop is stable, but the arm sags under g(q) (about 13.7 N·m on joint 1) by more than the move."""
+    exp = Experiment.from_overrides("feedback=pd_motor", "reference.q0=[0,0]", "reference.q_final=[0.02,0.02]",
+                                    "reference.amplitude=null", "learner=first_order", "sim.T=1", "trials=1")
+    check = exp.feedback_check
+    assert check["stable"] and not check["trial1"]["small"]
+    assert max(check["trial1"]["max_abs_e_q"]) > check["trial1"]["move_size"] > 0
+    assert exp.warnings == (check["warning"],) and "unstable" not in check["warning"]
+    assert "feedback.law=motor_pd (kp=[500.0], kd=[100.0]): its predicted trial 1" in check["warning"]
