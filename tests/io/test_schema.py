@@ -18,9 +18,7 @@ from flexilc.io.measured import read_measured
 from flexilc.io.parquet import read_errors, read_summary
 from flexilc.io.schema import COLLECTED_SUMMARY, ERRORS, JOBS, SUMMARY, DamagedFileError, check_columns, collected, read_table
 from flexilc.plots.sweep import render_sweep
-from tests.helpers.cli import cli
-
-pytestmark = pytest.mark.e2e  # the files come from a real sweep in a child process
+from tests.helpers.cli import cli, cli_result
 
 DAMAGES = ("renamed", "wrong_type", "missing_key")
 
@@ -30,9 +28,8 @@ def good(tmp_path_factory):
     """A real two-job sweep (two trials each), its collected dataset, and a measured trial in both formats."""
     root = tmp_path_factory.mktemp("schema")
     sweep = root / "sweep"
-    res = subprocess.run(["flexilc", "run", "-m", "learner=pd_q_first", "seed=0,1", "trials=2", "output.rerun=false",
-                          "output.progress=never", f"hydra.sweep.dir={sweep}"], capture_output=True, text=True,
-                         timeout=300)
+    res = cli_result(None, "run", "-m", "learner=pd_q_first", "seed=0,1", "trials=2", "output.rerun=false",
+                     "output.progress=never", f"hydra.sweep.dir={sweep}")
     assert res.returncode == 0, res.stderr
     collect(sweep, histories=True, figures=False)
     exp = Experiment.from_overrides("learner=first_order")
@@ -163,6 +160,7 @@ def test_other_writers_widths_and_plain_text_are_accepted(good, tmp_path):
         check_columns(tmp_path / "s.parquet", SUMMARY, wide.set_column(0, "trial", wide.column(0).cast(pa.float64())).schema)
 
 
+@pytest.mark.e2e  # the installed console script in a child process
 def test_the_issue_case_through_the_console_script(tmp_path, good):
     """flexilc figures RUN with errors.parquet's e_q renamed: was AttributeError: 'DataFrame' object has no attribute 'e_q'."""
     run = shutil.copytree(good.run, tmp_path / "run")
