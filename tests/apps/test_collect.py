@@ -1,20 +1,17 @@
 """`flexilc collect` on sweeps that were killed, and with the histories merged."""
 
-import subprocess
-
 import pandas as pd
 import pytest
 
-from tests.helpers.cli import start
+from tests.helpers.cli import cli_result, start
 from tests.helpers.runs import status, wait_for
-
-pytestmark = pytest.mark.e2e  # real sweeps in child processes
 
 
 def collect(*args):
-    return subprocess.run(["flexilc", "collect", *map(str, args)], capture_output=True, text=True, timeout=300)
+    return cli_result(None, "collect", *args)
 
 
+@pytest.mark.e2e  # a real sweep in a child process, killed
 def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path):
     sweep = tmp_path / "sweep"
     proc = start("-m", "learner=pd_q_first", "trials=3,2000,3", "output.rerun=false", "output.progress=never",
@@ -41,9 +38,8 @@ def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path
 
 def test_histories_are_merged_on_request_with_the_swept_columns(tmp_path):
     sweep = tmp_path / "sweep"
-    res = subprocess.run(["flexilc", "run", "-m", "learner=pd_q_first", "sim.dt=0.002,0.001", "trials=2",
-                          "output.histories=last", "output.rerun=false", f"hydra.sweep.dir={sweep}"],
-                         capture_output=True, text=True, timeout=300)
+    res = cli_result(None, "run", "-m", "learner=pd_q_first", "sim.dt=0.002,0.001", "trials=2",
+                     "output.histories=last", "output.rerun=false", f"hydra.sweep.dir={sweep}")
     assert res.returncode == 0, res.stderr
     res = collect(sweep, "--histories", "--no-figures")
     assert res.returncode == 0, res.stderr

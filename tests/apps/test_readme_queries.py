@@ -1,24 +1,21 @@
 """The README's sweep queries, run as written on a real collected sweep: pandas and DuckDB agree."""
 
 import re
-import subprocess
 from pathlib import Path
 
 import numpy as np
-import pytest
 
-pytestmark = pytest.mark.e2e  # a real sweep in a child process
+from tests.helpers.cli import cli_result
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_readme_sweep_queries_agree(tmp_path, capsys):
     sweep = tmp_path / "sweep"
-    res = subprocess.run(["flexilc", "run", "-m", "learner=first_order,pd_q_first", "seed=0,1", "scenario=disturbance",
-                          "trials=10", "output.rerun=false", "output.histories=summary", f"hydra.sweep.dir={sweep}"],
-                         capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "run", "-m", "learner=first_order,pd_q_first", "seed=0,1", "scenario=disturbance",
+                     "trials=10", "output.rerun=false", "output.histories=summary", f"hydra.sweep.dir={sweep}")
     assert res.returncode == 0, res.stderr
-    assert subprocess.run(["flexilc", "collect", str(sweep), "--no-figures"], capture_output=True).returncode == 0
+    assert cli_result(capsys, "collect", sweep, "--no-figures").returncode == 0
     section = README.read_text().split("## Sweeps at scale", 1)[1].split("\n## ", 1)[0]
     code = re.search(r"```python\n(.*?)```", section, re.S).group(1)
     assert "outputs/multirun/<sweep>" in code

@@ -2,17 +2,17 @@
 whose preset composes and reproduces the best run."""
 
 import json
-import subprocess
 
 import pytest
 from omegaconf import OmegaConf
 
 from flexilc.apps.tune import load_spec, objective, tune
 from flexilc.errors import ConfigError
+from tests.helpers.cli import cli_result
 
 
-@pytest.mark.e2e  # a real study, then its preset run by the console script
-def test_a_study_resumes_and_its_preset_reproduces_the_best_run(tmp_path):
+def test_a_study_resumes_and_its_preset_reproduces_the_best_run(capsys, tmp_path):
+    """A real study, then its preset run through the CLI."""
     storage = f"sqlite:///{tmp_path / 'study.db'}"
     presets = tmp_path / "search" / "experiment"
     first = tune("pd_q_first_disturbance", budget=3, storage=storage, preset_dir=presets)
@@ -25,9 +25,8 @@ def test_a_study_resumes_and_its_preset_reproduces_the_best_run(tmp_path):
     preset = OmegaConf.load(again.preset)
     assert preset.learner.name == "pd_q_first_tuned"
     mine = again.preset.rename(presets / "tuned_in_this_test.yaml")  # experiments/ ships one of the same name
-    res = subprocess.run(["flexilc", "run", f"hydra.searchpath=[file://{tmp_path / 'search'}]",
-                          f"experiment={mine.stem}", "trials=10", "output.rerun=false",
-                          f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "run", f"hydra.searchpath=[file://{tmp_path / 'search'}]", f"experiment={mine.stem}",
+                     "trials=10", "output.rerun=false", f"hydra.run.dir={tmp_path / 'run'}")
     assert res.returncode == 0, res.stderr
     info = json.loads((tmp_path / "run" / "run.json").read_text())
     assert info["learner"] == "pd_q_first_tuned" and info["scenario"] == "disturbance"
