@@ -90,9 +90,10 @@ class RobustnessGrid:
         """The factor sets, nominal ``{}`` first, then each parameter alone, then the pair's grid."""
         off = [f for f in self.factors if f != 1.0]
         points = [{}] + [{p: f} for p in self.params for f in off]
-        if self.pair:
+        if self.pair:  # every pair of factors, × 1 included, each point once
             a, b = self.pair
-            points += [{a: fa, b: fb} for fa in off for fb in off]
+            pairs = ({k: f for k, f in ((a, fa), (b, fb)) if f != 1.0} for fa in self.factors for fb in self.factors)
+            points += [p for p in pairs if p not in points]
         return points
 
 

@@ -83,6 +83,11 @@ def test_the_paper_law_has_rho_one_at_every_plant():
     assert out["ranges"] == {"K": [0.5, 2.0], "J": [0.5, 2.0], "m": [0.5, 2.0]}
 
 
+def test_a_pair_outside_params_gets_its_own_axes():
+    grid = RobustnessGrid(params=("K",), factors=(2.0,), pair=("K", "F1"))
+    assert grid.points() == [{}, {"K": 2.0}, {"F1": 2.0}, {"K": 2.0, "F1": 2.0}]
+
+
 def test_the_map_survives_json_and_redraws(norm_optimal, tmp_path):
     loaded = json.loads(json.dumps(norm_optimal.to_json()))["robustness"]
     assert loaded == norm_optimal.robustness
