@@ -6,10 +6,12 @@ import inspect
 import os
 import shutil
 import subprocess
+import sys
 
 import numpy as np
 import pytest
 from numba.core.caching import _CacheLocator
+from numba.core.registry import CPUDispatcher as Dispatcher
 
 from flexilc.io.parquet import read_summary
 from flexilc.reference.base import sampler
@@ -33,10 +35,18 @@ def good_run():
 
 
 def copy_cache(dispatchers: dict, dest):
-    """The cache files of ``dispatchers`` copied to ``dest`` laid out as NUMBA_CACHE_DIR wants them."""
+    """The cache files of ``dispatchers`` copied to ``dest`` laid out as NUMBA_CACHE_DIR wants them, with
+    those of every other compiled function of flexilc's modules loaded here (the feasibility check's, the
+    Q-filter's, ...), so the child process loads all it needs and compiles nothing but what a test damages."""
+    folders = {}
+    for module in [m for name, m in list(sys.modules.items()) if name.startswith("flexilc.")]:
+        for value in vars(module).values():
+            if isinstance(value, Dispatcher) and value._cache.cache_path:
+                folders[value._cache.cache_path] = inspect.getsourcefile(value.py_func)
     for dispatcher in dispatchers.values():
-        sub = _CacheLocator.get_suitable_cache_subpath(inspect.getsourcefile(dispatcher.py_func))
-        shutil.copytree(dispatcher.stats.cache_path, dest / sub, dirs_exist_ok=True,
+        folders[dispatcher.stats.cache_path] = inspect.getsourcefile(dispatcher.py_func)
+    for folder, source in folders.items():
+        shutil.copytree(folder, dest / _CacheLocator.get_suitable_cache_subpath(source), dirs_exist_ok=True,
                         ignore=shutil.ignore_patterns("*.pyc"))
 
 
@@ -54,7 +64,9 @@ def garbage(path):
     path.write_bytes(np.random.default_rng(0).bytes(300))  # not numba's
 
 
-@pytest.mark.parametrize(("kernel", "damage"), [("rk4_trial", truncate), ("accel", garbage)])
+# a kernel a factory built around the reference's evaluate (flexilc.jit.cached_njit; the trial kernel is one
+# too, but recompiling it costs 10 s) and a module's own (njit_cached)
+@pytest.mark.parametrize(("kernel", "damage"), [("sample", truncate), ("accel", garbage)])
 def test_a_damaged_index_is_one_warning_a_correct_run_and_a_repaired_cache(tmp_path, good_run, kernel, damage):
     expected, dispatchers = good_run
     cache = tmp_path / "cache"
