@@ -31,6 +31,7 @@ from flexilc.analysis.any_learner import verdict as any_verdict
 from flexilc.analysis.convergence import spectral_radius
 from flexilc.analysis.lifted import OneTrialMaps, q_filter_matrix
 from flexilc.analysis.result import worst_ratio
+from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.analysis.steps import OnStep, Steps
 from flexilc.errors import ConfigError, DivergenceError, LearnerError
 from flexilc.learners import HigherOrderILC
@@ -112,7 +113,8 @@ def evaluate_point(loop: ClosedLoop, learner, trials: int, q_matrix: np.ndarray 
     dict
         ``verdict``, ``spectral_radius`` (eq. 7 only, else None), ``monotonic_bound``, ``predicted_norm_e_q``
         (K,) rad, ``max_abs_e_q_last`` (the worst joint's max|e_q| at trial K, rad), ``ratio_per_trial``;
-        a point whose first trial or learning leaves the admissible set: ``does not converge`` and ``note``.
+        a point whose first trial or learning leaves the admissible set: ``does not converge`` and ``note`` (why,
+        and whether ``sim.dt`` is beyond the plant's RK4 stability limit, :mod:`flexilc.analysis.rk4_limit`).
     """
     try:
         if isinstance(learner, HigherOrderILC):
@@ -128,8 +130,11 @@ def evaluate_point(loop: ClosedLoop, learner, trials: int, q_matrix: np.ndarray 
             bound = worst_ratio(predicted["norm_e_q"], "")["value"]
             label = any_verdict(predicted["norm_e_q"], bound)[0]
     except (DivergenceError, LearnerError) as exc:
+        note, (largest, _) = str(exc), loop_step_limit(loop)
+        if loop.grid.dt > largest:  # the simulation's own instability, not the arm's
+            note += f" (sim.dt = {loop.grid.dt:g} s is beyond this plant's RK4 stability limit, {largest:.3g} s)"
         return {"verdict": "does not converge", "spectral_radius": None, "monotonic_bound": None,
-                "predicted_norm_e_q": [], "max_abs_e_q_last": None, "ratio_per_trial": None, "note": str(exc)}
+                "predicted_norm_e_q": [], "max_abs_e_q_last": None, "ratio_per_trial": None, "note": note}
     norms = predicted["norm_e_q"]
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         ratio = float((norms[-1] / norms[0]) ** (1.0 / (len(norms) - 1)))

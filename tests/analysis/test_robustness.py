@@ -83,6 +83,16 @@ def test_the_paper_law_has_rho_one_at_every_plant():
     assert out["ranges"] == {"K": [0.5, 2.0], "J": [0.5, 2.0], "m": [0.5, 2.0]}
 
 
+def test_a_plant_the_simulation_cannot_step_is_a_divergent_point_that_says_why():
+    """Rotors 1000× lighter: modes beyond RK4's reach at sim.dt = 1 ms, so trial 1 itself diverges."""
+    exp = Experiment.from_overrides("learner=pd_q_first", SHORT)
+    out = robustness_map(exp, RobustnessGrid(params=("J",), factors=(1e-3,), trials=3))
+    point = out["points"][1]
+    assert point["verdict"] == "does not converge" and point["ratio_per_trial"] is None
+    assert "trial 1 diverged" in point["note"] and "beyond this plant's RK4 stability limit" in point["note"]
+    assert out["ranges"] == {"J": [1.0, 1.0]}
+
+
 def test_a_pair_outside_params_gets_its_own_axes():
     grid = RobustnessGrid(params=("K",), factors=(2.0,), pair=("K", "F1"))
     assert grid.points() == [{}, {"K": 2.0}, {"F1": 2.0}, {"K": 2.0, "F1": 2.0}]
