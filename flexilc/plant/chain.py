@@ -7,7 +7,14 @@
 
 The rigid-body terms come from one forward and one backward pass over the chain in world
 coordinates (:func:`rigid_terms`): c + g by recursive Newton–Euler with ddq = 0 and M by the
-composite-rigid-body algorithm, in O(n²); M ddq = r is then solved by Cholesky. The chain is given as
+composite-rigid-body algorithm, in O(n²); M ddq = r is then solved by LDLᵀ. Why not the O(n)
+articulated-body algorithm: in world coordinates the composite inertias stay rigid-body inertias
+(10 numbers, summed by addition) and each M_ij is one six-term product, while ABA carries a 6 × 6
+articulated inertia per body; an ABA written the same way (world coordinates, work on the stack)
+took 1.7× this kernel's time for a two-link planar chain, 1.5× for the UR5 and still 1.3× for twelve
+links, and the factorisation is a small part below a dozen joints. Both passes are compiled with
+fused multiply-adds (``fastmath={"contract"}`` only: no reordering, inf and NaN kept, which the
+divergence check needs), 5 % faster. The chain is given as
 Pinocchio gives it (and the tests compare with ``pin.rnea`` / ``pin.aba``): for each joint i,
 its placement in the frame of joint i − 1 (rotation and translation), its unit axis in its own
 frame, and the mass, centre of mass and inertia about the centre of mass of the body it moves,
@@ -127,7 +134,7 @@ def _inertia_times(W, i, w, v):
             (m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]))
 
 
-@njit_cached(error_model="numpy")
+@njit_cached(error_model="numpy", fastmath={"contract"})
 def rigid_terms(p, x, W):
     """M(q) (n, n), kg·m², and b = c(q, dq) + g(q) (n,), N·m, into columns ``W_M:`` and ``W_B`` of ``W``, in O(n²).
 
@@ -190,12 +197,12 @@ def rigid_terms(p, x, W):
             W[j, W_M + i] = W[i, W_M + j]
 
 
-@njit_cached(error_model="numpy")
+@njit_cached(error_model="numpy", fastmath={"contract"})
 def accel(p, x, u, ddq, ddth):
     """Link and rotor accelerations of the elastic chain for one state (same contract as
     :func:`flexilc.plant.two_link.accel`): x (4n,), u (n,) N·m, outputs ddq and ddth (n,) rad/s².
 
-    M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by Cholesky in place."""
+    M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by LDLᵀ in place (n divisions, no roots)."""
     n = int(p[0])
     W = carray(_stack_doubles(n * (W_M + n)), (n, W_M + n))
     rigid_terms(p, x, W)
@@ -204,26 +211,28 @@ def accel(p, x, u, ddq, ddth):
         spring = p[off + n + i] * (x[2 * n + i] - x[i])
         ddq[i] = spring - p[off + 2 * n + i] * x[n + i] - W[i, W_B]
         ddth[i] = (u[i] - spring - p[off + 3 * n + i] * x[3 * n + i]) / p[off + i]
-    for j in range(n):  # M = L Lᵀ, L into the lower triangle of M's columns
-        s = W[j, W_M + j]
-        for k in range(j):
-            s -= W[j, W_M + k] * W[j, W_M + k]
-        W[j, W_M + j] = np.sqrt(s)
-        for i in range(j + 1, n):
+    for i in range(n):  # M = L D Lᵀ: unit lower L below the diagonal of M's columns, 1/D into column W_B
+        for j in range(i):  # first L_ij d_j = M_ij − Σ_{k<j} L_ik d_k L_jk
             s = W[i, W_M + j]
             for k in range(j):
                 s -= W[i, W_M + k] * W[j, W_M + k]
-            W[i, W_M + j] = s / W[j, W_M + j]
-    for i in range(n):  # L y = r, then Lᵀ ddq = y
+            W[i, W_M + j] = s
+        d = W[i, W_M + i]
+        for j in range(i):
+            lij = W[i, W_M + j] * W[j, W_B]
+            d -= lij * W[i, W_M + j]
+            W[i, W_M + j] = lij
+        W[i, W_B] = 1.0 / d
+    for i in range(n):  # L y = r, then Lᵀ ddq = D⁻¹ y
         s = ddq[i]
         for k in range(i):
             s -= W[i, W_M + k] * ddq[k]
-        ddq[i] = s / W[i, W_M + i]
+        ddq[i] = s
     for i in range(n - 1, -1, -1):
-        s = ddq[i]
+        s = ddq[i] * W[i, W_B]
         for k in range(i + 1, n):
             s -= W[k, W_M + i] * ddq[k]
-        ddq[i] = s / W[i, W_M + i]
+        ddq[i] = s
 
 
 def _per_joint(name: str, value, n: int, positive: bool, size: str = "", none: str = "") -> tuple:
