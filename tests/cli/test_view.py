@@ -11,14 +11,14 @@ from rerun.chunk import RrdReader
 
 from flexilc.cli.view import recordings
 from flexilc.io import webview
+from tests.helpers.cli import cli_result
 
-pytestmark = pytest.mark.e2e  # flexilc run, view and collect in child processes
 
-
-def test_a_four_job_sweep_opens_as_four_recordings(tmp_path):
+@pytest.mark.e2e  # flexilc view in a child process without a display
+def test_a_four_job_sweep_opens_as_four_recordings(capsys, tmp_path):
     sweep = tmp_path / "sweep"
-    res = subprocess.run(["flexilc", "run", "-m", "learner=first_order,third_order,pd_q_first,pd_q_third", "trials=2",
-                          "output.progress=never", f"hydra.sweep.dir={sweep}"], capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "run", "-m", "learner=first_order,third_order,pd_q_first,pd_q_third", "trials=2",
+                     "output.progress=never", f"hydra.sweep.dir={sweep}")
     assert res.returncode == 0, res.stderr
     rrds = recordings([sweep])
     assert len(rrds) == 4
@@ -32,20 +32,19 @@ def test_a_four_job_sweep_opens_as_four_recordings(tmp_path):
     assert out.returncode == 0 and "4 recording(s)" in out.stdout
     assert all(str(p) in out.stdout for p in rrds)
     assert "`flexilc collect" in out.stderr  # the comparison of the jobs is one command away
-    assert subprocess.run(["flexilc", "collect", str(sweep), "--no-figures"], capture_output=True,
-                          timeout=300).returncode == 0
+    assert cli_result(capsys, "collect", sweep, "--no-figures").returncode == 0
     assert recordings([sweep]) == [sweep / "collected" / "sweep.rrd", *rrds]  # the comparison first
 
 
-def test_the_viewer_of_flexilcs_environment_is_used_when_its_bin_is_not_on_path(tmp_path):
+@pytest.mark.e2e  # the environment's flexilc script, off PATH
+def test_the_viewer_of_flexilcs_environment_is_used_when_its_bin_is_not_on_path(capsys, tmp_path):
     """`/path/to/env/bin/flexilc view` with that bin dir off PATH (an environment not activated, pipx)
     still verifies a recording with its own Rerun CLI: a cut file is refused, not waved through."""
     flexilc = Path(sys.executable).parent / "flexilc"
     if not flexilc.exists():
         pytest.skip(f"no flexilc script beside {sys.executable}")
     run = tmp_path / "run"
-    res = subprocess.run(["flexilc", "run", "trials=1", "output.progress=never", f"hydra.run.dir={run}"],
-                         capture_output=True, text=True, timeout=300)
+    res = cli_result(capsys, "run", "trials=1", "output.progress=never", f"hydra.run.dir={run}")
     assert res.returncode == 0, res.stderr
     data = (run / "run.rrd").read_bytes()
     (tmp_path / "cut.rrd").write_bytes(data[: len(data) // 2])
@@ -59,9 +58,8 @@ def test_the_viewer_of_flexilcs_environment_is_used_when_its_bin_is_not_on_path(
     assert res.returncode == 0 and "no display here" in res.stdout, res.stderr
 
 
-def test_view_refuses_a_path_without_recordings(tmp_path):
-    res = subprocess.run(["flexilc", "view", str(tmp_path)], capture_output=True, text=True, timeout=60)
+def test_view_refuses_a_path_without_recordings(capsys, tmp_path):
+    res = cli_result(capsys, "view", tmp_path)
     assert res.returncode == 2 and "no Rerun recording" in res.stderr and len(res.stderr.strip().splitlines()) == 1
-    res = subprocess.run(["flexilc", "view", str(tmp_path), "--screenshot", "x.png", "--tab", "nope"],
-                         capture_output=True, text=True, timeout=60)
+    res = cli_result(capsys, "view", tmp_path, "--screenshot", "x.png", "--tab", "nope")
     assert res.returncode == 2 and "unknown tab 'nope'" in res.stderr
