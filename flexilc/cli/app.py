@@ -55,7 +55,8 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     """Time the simulation and print one JSON object (with --sweep: time a sweep).
 
     The median ms per default trial (`trial_ms`), next to a C twin, and the trial time of the
-    n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`). With --sweep: a sweep's wall
+    n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`) and of the UR5 preset
+    (`urdf_ur5_trial_ms`, with the urdf extra). With --sweep: a sweep's wall
     time with the basic and the joblib launcher, per job, and the kernel compile cost."""
     if sweep:
         from flexilc.apps.bench_sweep import sweep_bench
@@ -73,6 +74,11 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
         raise SystemExit(EXIT_USAGE) from None
     result = run_bench(setup.nominal, repeats=repeats)
     result["planar_chain_trial_ms"] = {n: trial_ms(exp.nominal, max(5, repeats // 5)) for n, exp in chains.items()}
+    try:  # the UR5 preset needs the urdf extra; a bench override it cannot take skips it, with the reason
+        result["urdf_ur5_trial_ms"] = trial_ms(Experiment.from_overrides("experiment=urdf_ur5", *(overrides or [])).nominal,
+                                               max(5, repeats // 5))
+    except (ConfigError, DivergenceError, HydraException, OmegaConfBaseException) as exc:
+        result["urdf_ur5_trial_ms"], result["urdf_ur5_skipped"] = None, one_line(exc)
     print(json.dumps(result))
 
 
