@@ -8,6 +8,8 @@ import subprocess
 import pandas as pd
 import pytest
 
+from tests.helpers.cli import cli_result
+
 pytestmark = pytest.mark.e2e  # real sweeps through Hydra's launchers
 
 # Four first-order jobs; B = 100 makes the third diverge within a few trials.
@@ -16,14 +18,17 @@ SWEEP = ["learner=first_order", "learner.B=[0.4],[0.5],[100],[0.6]", "trials=5",
 
 
 def sweep(tmp_path, *launcher):
+    """The sweep through ``launcher`` in a child process; through the basic launcher (none given), which runs
+    the jobs in the calling process, in this one."""
     out = tmp_path / "sweep"
-    res = subprocess.run(["flexilc", "run", "-m", *SWEEP, *launcher, f"hydra.sweep.dir={out}"], capture_output=True,
-                         text=True, timeout=600)
-    return out, res
+    args = ["run", "-m", *SWEEP, *launcher, f"hydra.sweep.dir={out}"]
+    if not launcher:
+        return out, cli_result(None, *args)
+    return out, subprocess.run(["flexilc", *args], capture_output=True, text=True, timeout=600)
 
 
 def collect(out):
-    res = subprocess.run(["flexilc", "collect", str(out)], capture_output=True, text=True, timeout=300)
+    res = cli_result(None, "collect", out)
     assert res.returncode == 0, res.stderr
     return res, pd.read_parquet(out / "collected" / "jobs.parquet"), pd.read_parquet(out / "collected" / "summary.parquet")
 
@@ -96,10 +101,9 @@ def test_flexilc_launcher_writes_the_basic_launchers_job_folders(tmp_path, basic
                                       pd.read_parquet(basic_dir / job / "summary.parquet"), check_exact=True)
 
 
-def test_submitit_slurm_composes_its_job_settings(tmp_path):
-    res = subprocess.run(["flexilc", "run", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu",
-                          "hydra.launcher.timeout_min=30", "--cfg", "hydra", "--package", "hydra.launcher"],
-                         capture_output=True, text=True, timeout=300)
+def test_submitit_slurm_composes_its_job_settings(capsys):
+    res = cli_result(capsys, "run", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=cpu",
+                     "hydra.launcher.timeout_min=30", "--cfg", "hydra", "--package", "hydra.launcher")
     assert res.returncode == 0, res.stderr
     assert "_target_: hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher" in res.stdout
     assert "partition: cpu" in res.stdout and "timeout_min: 30" in res.stdout
