@@ -7,18 +7,22 @@
 
 The rigid-body terms come from one forward and one backward pass over the chain in world
 coordinates (:func:`rigid_terms`): c + g by recursive Newton–Euler with ddq = 0 and M by the
-composite-rigid-body algorithm, in O(n²); M ddq = r is then solved by LDLᵀ. Why not the O(n)
-articulated-body algorithm: in world coordinates the composite inertias stay rigid-body inertias
-(10 numbers, summed by addition) and each M_ij is one six-term product, while ABA carries a 6 × 6
-articulated inertia per body; an ABA written the same way (world coordinates, work on the stack)
-took 1.7× this kernel's time for a two-link planar chain, 1.5× for the UR5 and still 1.3× for twelve
-links, and the factorisation is a small part below a dozen joints. Both passes are compiled with
-fused multiply-adds (``fastmath={"contract"}`` only: no reordering, inf and NaN kept, which the
-divergence check needs), 5 % faster. The chain is given as
-Pinocchio gives it (and the tests compare with ``pin.rnea`` / ``pin.aba``): for each joint i,
-its placement in the frame of joint i − 1 (rotation and translation), its unit axis in its own
-frame, and the mass, centre of mass and inertia about the centre of mass of the body it moves,
-in that frame. :func:`flexilc.plant.planar.planar_chain` and :func:`flexilc.plant.urdf.urdf_chain`
+composite-rigid-body algorithm, in O(n²); M ddq = r is then solved by LDLᵀ.
+
+Why not the O(n) articulated-body algorithm: in world coordinates the composite inertias stay
+rigid-body inertias (10 numbers, summed by addition) and each M_ij is one six-term product, while
+ABA carries a 6 × 6 articulated inertia per body; an ABA written the same way (world coordinates,
+work on the stack) took 1.7× this kernel's time for a two-link planar chain, 1.5× for the UR5 and
+still 1.3× for twelve links, and the factorisation is a small part below a dozen joints. Both
+passes are compiled with fused multiply-adds (``fastmath={"contract"}`` only: no reordering, inf
+and NaN kept, which the divergence check needs; 5 % faster), and :func:`rigid_terms` is inlined into
+:func:`accel` (8 %; ``accel`` itself is not inlined into the RK4 kernels, whose four call sites
+would take minutes to compile).
+
+The chain is given as Pinocchio gives it (and the tests compare with ``pin.rnea`` / ``pin.aba``):
+for each joint i, its placement in the frame of joint i − 1 (rotation and translation), its unit
+axis in its own frame, and the mass, centre of mass and inertia about the centre of mass of the
+body it moves, in that frame. :func:`flexilc.plant.planar.planar_chain` and :func:`flexilc.plant.urdf.urdf_chain`
 build one. State layout as for every plant: ``x = (q, dq, th, dth)``, each of length n.
 """
 
@@ -134,7 +138,7 @@ def _inertia_times(W, i, w, v):
             (m * v[0] - hw[0], m * v[1] - hw[1], m * v[2] - hw[2]))
 
 
-@njit_cached(error_model="numpy", fastmath={"contract"})
+@njit_cached(inline="always", error_model="numpy", fastmath={"contract"})
 def rigid_terms(p, x, W):
     """M(q) (n, n), kg·m², and b = c(q, dq) + g(q) (n,), N·m, into columns ``W_M:`` and ``W_B`` of ``W``, in O(n²).
 
