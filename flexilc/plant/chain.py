@@ -51,6 +51,8 @@ A0, A1, A2, AXIS, POS, MASS, COM, INERTIA = 0, 9, 18, 27, 30, 33, 34, 37
 #: rotational inertia, 6 as INERTIA), the force f = I a + v ×* I v of the bias pass, then the outputs:
 #: b_i = (c + g)_i and row i of M.
 W_S, W_MASS, W_H, W_IO, W_F, W_B, W_M = 0, 6, 7, 10, 16, 22, 23
+#: Chains up to this many joints keep :func:`accel`'s work array on the stack (32 joints: 14 KB), longer ones on the heap.
+STACK_JOINTS = 32
 
 
 @intrinsic
@@ -208,7 +210,10 @@ def accel(p, x, u, ddq, ddth):
 
     M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by LDLᵀ in place (n divisions, no roots)."""
     n = int(p[0])
-    W = carray(_stack_doubles(n * (W_M + n)), (n, W_M + n))
+    if n <= STACK_JOINTS:
+        W = carray(_stack_doubles(n * (W_M + n)), (n, W_M + n))
+    else:  # a longer chain's work array would crowd the stack (n = 1000 takes 8 MB)
+        W = np.empty((n, W_M + n))
     rigid_terms(p, x, W)
     off = HEAD + PER_JOINT * n
     for i in range(n):

@@ -10,6 +10,7 @@ pin = pytest.importorskip("pinocchio", reason="the urdf extra (pip install -e '.
 
 from flexilc.errors import ConfigError  # noqa: E402
 from flexilc.plant import ElasticChain, TwoLinkElastic  # noqa: E402
+from flexilc.plant.chain import STACK_JOINTS  # noqa: E402
 from flexilc.plant.planar import planar_chain  # noqa: E402
 from flexilc.plant.urdf import chain_from_model, load_model, urdf_chain  # noqa: E402
 from flexilc.reference.cosine import CosineReference  # noqa: E402
@@ -85,12 +86,15 @@ def random_chain(rng, n):
                         g_world=np.array([1.0, -2.0, -9.5]), J=0.5, K=2e3, F1=0.3, Fm=0.1, name="random")
 
 
-@pytest.mark.parametrize("which", ["planar3", "ur5", "random7"])
+@pytest.mark.parametrize("which", ["planar3", "ur5", "random7", "random40"])
 def test_link_accelerations_are_pinocchio_aba_to_1e_9(which, ur5, rng):
     """The kernel's ddq (CRBA + Cholesky in world coordinates) against pin.aba with the joint torque
     K(θ − q) − F1 dq (|θ − q| ≤ 0.02 rad): max abs difference ≤ 1e-9 rad/s² on 100 random states, here
-    also for a chain whose axes, placements and inertias are in general position."""
-    chain = {"planar3": lambda: planar_chain(**THREE_LINK), "ur5": lambda: ur5, "random7": lambda: random_chain(rng, 7)}[which]()
+    also for chains whose axes, placements and inertias are in general position, one longer than
+    ``STACK_JOINTS`` (its work array on the heap)."""
+    chain = {"planar3": lambda: planar_chain(**THREE_LINK), "ur5": lambda: ur5, "random7": lambda: random_chain(rng, 7),
+             "random40": lambda: random_chain(rng, 40)}[which]()
+    assert (chain.n_joints > STACK_JOINTS) == (which == "random40")
     model = load_model(robot="ur5") if which == "ur5" else pinocchio_model(chain)
     data = model.createData()
     n, K, F1 = chain.n_joints, np.asarray(chain.K), np.asarray(chain.F1)
