@@ -6,11 +6,17 @@ state directory and computes v_{k+1} with the configured learner, exactly as the
 simulator; a model-based learner uses its nominal model, linearised along the nominal trial
 under the measured trial's input v_k (the arm's rotor states are not measured).
 
-The state directory is a run directory: ``errors.parquet``, ``summary.parquet``, ``run.json``,
-``run.rrd``, ``.hydra/config.yaml`` for ``flexilc figures`` and ``flexilc view``, plus
-``session.json`` (the setup it was made with), ``next_input.npz`` (the input it issued last and the
-trial it is for), ``measured/trial_<k>.npz`` (each measured trial, as read) and ``learner_state.npz``
-(the last p inputs and measured errors the learner needs, most recent first).
+The state directory is a run directory: ``errors.parquet``, ``summary.parquet``, ``run.json`` and
+``.hydra/config.yaml`` for ``flexilc figures``, plus ``session.json`` (the setup it was made with),
+``next_input.npz`` (the input it issued last and the trial it is for), ``measured/trial_<k>.npz`` (each
+measured trial, as read, added once and never rewritten) and ``learner_state.npz`` (the last p inputs and
+measured errors the learner needs, most recent first).
+
+A step does not write the Rerun recording: ``flexilc view STATE`` makes ``run.rrd`` from the measured
+trials when the state has changed since (:func:`state_recording`). Written at every step it was 80 % of a
+step's file work at trial 50 (0.9 s of 1.1 s, growing with every trial) and its imports (Rerun,
+matplotlib) 0.5 s more, while the arm waits; the Parquet files are written whole at every step (Parquet
+has no append: 0.2 s for 50 trials of the paper's arm).
 
 Safe on hardware: a log continues a session only if its ``v`` is the input the state issued last
 (to ``measured.v_tol`` of its peak), so the same log twice, or the log of another session, is
@@ -115,7 +121,8 @@ def joint_names(exp: Experiment, measured: dict) -> list[str]:
 
 
 def _history(state: Path, exp: Experiment, K: int) -> History:
-    """The measured trials 1…K of a state as a History (rotor states unknown: NaN)."""
+    """The measured trials 1…K of a state as a History (rotor states unknown: NaN), with the torque limits
+    of the config's plant."""
     loop = exp.nominal
     ref = np.stack(loop.reference.sample(loop.grid.t))
     trials = [np.load(_trial_file(state, k)) for k in range(1, K + 1)]
@@ -123,7 +130,8 @@ def _history(state: Path, exp: Experiment, K: int) -> History:
     x = np.stack([np.concatenate([d["q"], d["dq"], nan, nan], axis=1) for d in trials])
     errors = np.stack([measured_errors(ref, d["q"], d["dq"], d["ddq"]) for d in trials])
     return History(t=loop.grid.t, x=x, ddq=np.stack([d["ddq"] for d in trials]), u=np.stack([d["u"] for d in trials]),
-                   v=np.stack([d["v"] for d in trials]), errors=errors, reference=ref, keys=dict(exp.keys))
+                   v=np.stack([d["v"] for d in trials]), errors=errors, reference=ref, keys=dict(exp.keys),
+                   u_max=exp.loop.u_max)
 
 
 def write_input(path: Path, v: np.ndarray, t: np.ndarray) -> None:
@@ -163,8 +171,8 @@ def _save_arrays(path: Path, **arrays: np.ndarray) -> None:
         np.savez(f, **arrays)
 
 
-def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured: dict, rerun: bool = True,
-               new: bool = False, out_bag: Path | None = None) -> dict:
+def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured: dict, new: bool = False,
+               out_bag: Path | None = None) -> dict:
     """Add the measured trial ``data`` to ``state`` and write the next input to ``out``.
 
     Parameters
@@ -180,8 +188,6 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
         The next input (.parquet or .csv); the step's record beside it (:func:`record_path`).
     measured : dict
         The ``measured.*`` config (derive, resample, jitter, v_tol, joints, topics).
-    rerun : bool
-        Write the state's ``run.rrd``.
     new : bool
         Start a session with ``data`` as trial 1 (its v is not checked: nothing was issued).
     out_bag : Path, optional
@@ -240,7 +246,7 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
     if exp.config is not None:
         OmegaConf.save(exp.config, hydra_dir / "config.yaml")
     summary = {"max_abs_e_q": history.max_abs("e_q")[-1].tolist(), "rms_e_q": history.rms("e_q")[-1].tolist()}
-    exp.save(history, state, rerun=rerun, source="measured", data=str(data), derived=list(trial.derived),
+    exp.save(history, state, rerun=False, source="measured", data=str(data), derived=list(trial.derived),
              n_joints=n, samples=grid.n_samples, dt=grid.dt, last_input=str(out))
     record = {"measured_trial": k, "next_trial": k + 1, "learner": exp.keys["learner"], "data": str(data),
               "derived": list(trial.derived), "out": str(out), "state": str(state), "created": opened is None,
@@ -272,3 +278,30 @@ def _begin(state: Path, exp: Experiment, opened) -> None:
         state.mkdir(parents=True, exist_ok=True)
         with atomic_path(state / SESSION_FILE) as tmp:
             tmp.write_text(json.dumps(_setup(exp), indent=2) + "\n")
+
+
+def state_recording(state: Path) -> Path:
+    """``run.rrd`` of a learn-step state, made from its measured trials when it is missing or older than the
+    state's last step (``next_input.npz``, which a step writes last); returns its path. The file is renamed into
+    place whole (:class:`~flexilc.io.atomic.PipedFile`), so it is never a partial recording.
+
+    The recording is the one ``flexilc run`` writes for its trials (:func:`flexilc.io.rerun_log.write_recording`),
+    under the config the state saved (``.hydra/config.yaml``); the rotor states, not measured, are absent.
+
+    Raises
+    ------
+    ConfigError
+        If the state holds no measured trial yet.
+    """
+    from flexilc.io.rerun_log import RRD_FILE, write_recording  # Rerun: only when the recording is asked for
+
+    state = Path(state)
+    rrd, issued = state / RRD_FILE, state / ISSUED_FILE
+    with np.load(issued) as saved:
+        K = int(saved["trial"]) - 1
+    if not K:
+        raise ConfigError(f"{state}: no measured trial yet (the state waits for the log of trial 1): nothing to view")
+    if rrd.exists() and rrd.stat().st_mtime_ns >= issued.stat().st_mtime_ns:
+        return rrd
+    exp = Experiment.from_config(OmegaConf.load(state / ".hydra" / "config.yaml"))
+    return write_recording(state, _history(state, exp, K), exp.keys)

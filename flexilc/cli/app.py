@@ -179,8 +179,8 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial th
     cfg = exp.config
     if exp.feedback_check.get("warning"):  # the feedback alone does not hold the arm: before any trial is run on it
         print(f"flexilc: warning: {exp.feedback_check['warning']}", file=sys.stderr)
-    record = learn_step(exp, state, data, out, OmegaConf.to_container(cfg.measured, resolve=True), rerun=cfg.output.rerun,
-                        new=new, out_bag=out_bag)
+    record = learn_step(exp, state, data, out, OmegaConf.to_container(cfg.measured, resolve=True), new=new,
+                        out_bag=out_bag)
     made = f"new state {state} (made)" if record["created"] else f"state {state}"
     bag = f" and {out_bag}" if out_bag is not None else ""
     if record["measured_trial"] is None:

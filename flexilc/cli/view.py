@@ -32,10 +32,17 @@ WEB_PORT, GRPC_PORT = 9090, 9876
 
 def recordings(paths: list[Path]) -> list[Path]:
     """The .rrd files named by ``paths``: files as given, directories searched for run.rrd (a
-    collected sweep's ``collected/sweep.rrd`` before its jobs' recordings)."""
+    collected sweep's ``collected/sweep.rrd`` before its jobs' recordings; a learn-step state's, made
+    from its measured trials when it is missing or older than the state's last step)."""
     found: list[Path] = []
+    made: list[Path] = []  # written whole by flexilc just now or after the state's last step: nothing to verify
     for path in paths:
-        if path.is_file():
+        if path.is_dir() and (path / "session.json").is_file():  # apps.learn_step.SESSION_FILE
+            from flexilc.apps.learn_step import state_recording  # the Experiment, numba: only for a state
+
+            made.append(state_recording(path))
+            found.append(made[-1])
+        elif path.is_file():
             if path.suffix != ".rrd":
                 raise ConfigError(f"not a Rerun recording (.rrd): {path}")
             found.append(path)
@@ -49,7 +56,8 @@ def recordings(paths: list[Path]) -> list[Path]:
         else:
             raise ConfigError(f"no such file or directory: {path}")
     for rrd in found:
-        check_recording(rrd)
+        if rrd not in made:
+            check_recording(rrd)
     return found
 
 

@@ -186,7 +186,7 @@ def test_a_state_is_refused_by_another_learner(capsys, tmp_path):
     log_frame(t, q, v).to_parquet(path)
     common = ["learn-step", "--data", path, "--state", tmp_path / "st", "--out", tmp_path / "v.parquet"]
     assert cli(capsys, *common, "--new", "learner=first_order")[0] == 0
-    assert (tmp_path / "st" / "run.rrd").exists(), "the state is a run directory with its Rerun recording"
+    assert (tmp_path / "st" / "run.json").exists() and (tmp_path / "st" / "errors.parquet").exists()
     code, err = cli(capsys, *common, "learner=third_order")
     assert code == 2 and "learner = 'first_order'" in err
 
@@ -244,6 +244,63 @@ def test_data_on_a_state_that_does_not_exist_is_refused_without_new(capsys, tmp_
     assert (tmp_path / "misspelt" / "measured" / "trial_00001.npz").is_file()
     code, err = cli(capsys, *args, "--new")  # --new on a session that exists: refused, the session kept
     assert code == 2 and "already holds a session (1 trials" in err, err
+
+
+def _recorded_trials(rrd):
+    """The trial numbers whose e_q of joint 1 the recording holds."""
+    from rerun.chunk import RrdReader
+
+    return sorted({int(str(c.entity_path).rsplit("/", 1)[1]) for c in RrdReader(rrd).stream()
+                   if str(c.entity_path).startswith("/trials/e_q/joint_1/")})
+
+
+def test_a_step_writes_no_recording_and_view_makes_it_from_the_measured_trials(capsys, tmp_path):
+    """A step leaves run.rrd alone (no Rerun import, no rewrite of every trial); `flexilc view STATE` makes it
+    from the measured trials, keeps it while the state does not change, and makes it again after a step."""
+    from flexilc.cli.view import recordings
+
+    loop, state, out, _, v_2 = _session_at_trial_2(capsys, tmp_path)
+    assert not (state / "run.rrd").exists()
+    rrd = recordings([state])[0]
+    assert rrd == state / "run.rrd" and _recorded_trials(rrd) == [1]
+    made = rrd.stat().st_mtime_ns
+    assert recordings([state]) == [rrd] and rrd.stat().st_mtime_ns == made, "an up-to-date recording is kept"
+    res = loop.simulate(loop.initial_state(), v_2)
+    log_2 = tmp_path / "trial_2.parquet"
+    log_frame(loop.grid.t, res.x[:, :2], v_2).to_parquet(log_2)
+    code, err = cli(capsys, "learn-step", "--data", log_2, "--state", state, "--out", out, *SAFE)
+    assert code == 0, err
+    assert rrd.stat().st_mtime_ns == made, "the step did not touch the recording"
+    assert _recorded_trials(recordings([state])[0]) == [1, 2]
+    errors = pd.read_parquet(state / "errors.parquet")
+    assert sorted(errors.trial.unique()) == [1, 2], "errors.parquet holds every measured trial after each step"
+
+
+@pytest.mark.e2e
+def test_a_step_does_not_import_rerun_or_matplotlib(capsys, tmp_path):
+    """In a fresh process, as a lab's script calls it: a step with a log needs neither the recording's
+    library nor the figures'."""
+    import subprocess
+
+    _, state, out, log_1, v_2 = _session_at_trial_2(capsys, tmp_path)
+    exp = Experiment.from_overrides(*SAFE)
+    res = exp.loop.simulate(exp.loop.initial_state(), v_2)
+    log_2 = tmp_path / "trial_2.parquet"
+    log_frame(exp.loop.grid.t, res.x[:, :2], v_2).to_parquet(log_2)
+    argv = ["flexilc", "learn-step", "--data", str(log_2), "--state", str(state), "--out", str(out), *SAFE]
+    code = (f"import sys; from flexilc.cli.app import main; sys.argv = {argv!r}\n"
+            "try:\n    main()\nexcept SystemExit as e:\n    assert e.code in (0, None), e.code\n"
+            "print(sorted(m for m in ('rerun', 'matplotlib') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert "trial 2 measured" in done.stdout and done.stdout.strip().endswith("[]"), done.stdout
+
+
+def test_view_of_a_state_without_a_measured_trial_says_so(capsys, tmp_path):
+    state, out = tmp_path / "state", tmp_path / "v.parquet"
+    assert cli(capsys, "learn-step", "--state", state, "--out", out, *SAFE)[0] == 0
+    code, err = cli(capsys, "view", state)
+    assert code == 2 and "no measured trial yet" in err and len(err.strip().splitlines()) == 1, err
 
 
 def test_the_same_log_twice_is_refused(capsys, tmp_path):

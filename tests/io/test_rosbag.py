@@ -59,10 +59,10 @@ def trial(tmp_path_factory):
     grid, x0 = loop.grid, loop.initial_state(exp.scenario.delta)
     state, v_file = tmp / "state", tmp / "v.parquet"
     measured = OmegaConf.to_container(exp.config.measured)
-    learn_step(exp, state, None, v_file, measured, rerun=False)
+    learn_step(exp, state, None, v_file, measured)
     res = loop.simulate(x0, np.zeros((grid.n_samples, n)))
     log_frame(grid.t, res.x[:, :n], np.zeros((grid.n_samples, n)), res.x[:, n:2 * n]).to_parquet(tmp / "trial_1.parquet")
-    learn_step(exp, state, tmp / "trial_1.parquet", v_file, measured, rerun=False)
+    learn_step(exp, state, tmp / "trial_1.parquet", v_file, measured)
     v = pd.read_parquet(v_file).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, n)
     res = loop.simulate(x0, v)
     assert res.ok and np.abs(v).max() > 0.1
