@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 
 from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
@@ -46,6 +46,19 @@ STATE_FILE = "learner_state.npz"
 SESSION_FILE = "session.json"
 ISSUED_FILE = "next_input.npz"
 MEASURED_DIR = "measured"
+CONFIG_FILE, OVERRIDES_FILE = ".hydra/config.yaml", ".hydra/overrides.yaml"  # as Hydra names them in a run
+
+
+def session_config(state: Path, overrides: list[str]) -> DictConfig:
+    """The config of a step: the one ``state`` saved at its last step when this call's ``overrides`` are the
+    same (loading it takes 0.03 s, composing 0.3 s), else composed from ``overrides``. So a session keeps the
+    config it was composed with: a config file edited during the session takes effect in a new state."""
+    saved, config = Path(state) / OVERRIDES_FILE, Path(state) / CONFIG_FILE
+    if saved.is_file() and config.is_file() and OmegaConf.to_container(OmegaConf.load(saved)) == list(overrides):
+        return OmegaConf.load(config)
+    from flexilc.config.compose import compose_config
+
+    return compose_config(list(overrides))
 
 
 def _trial_file(state: Path, k: int) -> Path:
@@ -172,7 +185,7 @@ def _save_arrays(path: Path, **arrays: np.ndarray) -> None:
 
 
 def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measured: dict, new: bool = False,
-               out_bag: Path | None = None) -> dict:
+               out_bag: Path | None = None, overrides: list[str] | None = None) -> dict:
     """Add the measured trial ``data`` to ``state`` and write the next input to ``out``.
 
     Parameters
@@ -192,6 +205,8 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
         Start a session with ``data`` as trial 1 (its v is not checked: nothing was issued).
     out_bag : Path, optional
         Also write the next input as a ROS 2 bag (MCAP) on ``measured.topics.input``.
+    overrides : list of str, optional
+        The overrides ``exp`` was composed from, saved with its config for the next step (:func:`session_config`).
 
     Returns
     -------
@@ -241,10 +256,11 @@ def learn_step(exp: Experiment, state: Path, data: Path | None, out: Path, measu
     _save_arrays(_trial_file(state, k), q=trial.q, dq=trial.dq, ddq=trial.ddq, v=trial.v, u=trial.u)
     _save_arrays(state / STATE_FILE, v=np.stack(past_v), e=np.stack(past_e))
     history = _history(state, exp, k)
-    hydra_dir = state / ".hydra"
-    hydra_dir.mkdir(exist_ok=True)
+    (state / CONFIG_FILE).parent.mkdir(exist_ok=True)
     if exp.config is not None:
-        OmegaConf.save(exp.config, hydra_dir / "config.yaml")
+        OmegaConf.save(exp.config, state / CONFIG_FILE)
+        if overrides is not None:
+            OmegaConf.save(OmegaConf.create(list(overrides)), state / OVERRIDES_FILE)
     summary = {"max_abs_e_q": history.max_abs("e_q")[-1].tolist(), "rms_e_q": history.rms("e_q")[-1].tolist()}
     exp.save(history, state, rerun=False, source="measured", data=str(data), derived=list(trial.derived),
              n_joints=n, samples=grid.n_samples, dt=grid.dt, last_input=str(out))
@@ -303,5 +319,5 @@ def state_recording(state: Path) -> Path:
         raise ConfigError(f"{state}: no measured trial yet (the state waits for the log of trial 1): nothing to view")
     if rrd.exists() and rrd.stat().st_mtime_ns >= issued.stat().st_mtime_ns:
         return rrd
-    exp = Experiment.from_config(OmegaConf.load(state / ".hydra" / "config.yaml"))
+    exp = Experiment.from_config(OmegaConf.load(state / CONFIG_FILE))
     return write_recording(state, _history(state, exp, K), exp.keys)

@@ -169,10 +169,10 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial th
     """One learning step for a real arm: read the measured trial, write the next learning input."""
     from omegaconf import OmegaConf
 
-    from flexilc.apps.learn_step import learn_step, record_path
+    from flexilc.apps.learn_step import learn_step, record_path, session_config
     from flexilc.experiment.experiment import Experiment
     try:
-        exp = Experiment.from_overrides(*(overrides or []))
+        exp = Experiment.from_config(session_config(state, overrides or []))
     except (HydraException, OmegaConfBaseException) as exc:
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
@@ -180,7 +180,7 @@ def learn_step_cmd(data: Path = typer.Option(None, help="The log of the trial th
     if exp.feedback_check.get("warning"):  # the feedback alone does not hold the arm: before any trial is run on it
         print(f"flexilc: warning: {exp.feedback_check['warning']}", file=sys.stderr)
     record = learn_step(exp, state, data, out, OmegaConf.to_container(cfg.measured, resolve=True), new=new,
-                        out_bag=out_bag)
+                        out_bag=out_bag, overrides=overrides or [])
     made = f"new state {state} (made)" if record["created"] else f"state {state}"
     bag = f" and {out_bag}" if out_bag is not None else ""
     if record["measured_trial"] is None:

@@ -296,6 +296,31 @@ def test_a_step_does_not_import_rerun_or_matplotlib(capsys, tmp_path):
     assert "trial 2 measured" in done.stdout and done.stdout.strip().endswith("[]"), done.stdout
 
 
+def test_a_step_with_the_same_overrides_reuses_the_states_config_and_other_overrides_compose(capsys, tmp_path,
+                                                                                           monkeypatch):
+    import flexilc.config.compose as compose
+
+    loop, state, out, _, v_2 = _session_at_trial_2(capsys, tmp_path)
+    assert (state / ".hydra" / "overrides.yaml").is_file()
+    res = loop.simulate(loop.initial_state(), v_2)
+    log_2 = tmp_path / "trial_2.parquet"
+    log_frame(loop.grid.t, res.x[:, :2], v_2).to_parquet(log_2)
+    composed = []
+    real = compose.compose_config
+    monkeypatch.setattr(compose, "compose_config", lambda overrides: composed.append(overrides) or real(overrides))
+    tol = ["measured.v_tol=1e-5"]
+    code, err = cli(capsys, "learn-step", "--data", log_2, "--state", state, "--out", out, *SAFE, *tol)
+    assert code == 0 and composed == [[*SAFE, *tol]], (err, composed)  # new overrides: composed
+    with np.load(state / "next_input.npz") as issued:
+        v_3 = issued["v"]
+    res = loop.simulate(loop.initial_state(), v_3)
+    log_3 = tmp_path / "trial_3.parquet"
+    log_frame(loop.grid.t, res.x[:, :2], v_3).to_parquet(log_3)
+    code, err = cli(capsys, "learn-step", "--data", log_3, "--state", state, "--out", out, *SAFE, *tol)
+    assert code == 0 and len(composed) == 1, (err, composed)  # the same again: the state's config, not composed
+    assert sorted(pd.read_parquet(state / "errors.parquet").trial.unique()) == [1, 2, 3]
+
+
 def test_view_of_a_state_without_a_measured_trial_says_so(capsys, tmp_path):
     state, out = tmp_path / "state", tmp_path / "v.parquet"
     assert cli(capsys, "learn-step", "--state", state, "--out", out, *SAFE)[0] == 0
