@@ -9,12 +9,14 @@ The plug-in groups' objects (plant, feedback law, learner, reference) are made b
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import importlib
 import inspect
 import types
 import typing
+from collections import OrderedDict
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -359,10 +361,10 @@ def check_step(loop: ClosedLoop, limit: tuple[float, float]) -> None:
                           f"(its fastest mode is {fastest:.4g} rad/s){meant}")
 
 
-def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop_step_limit) -> dict:
-    """Check every value that needs the plant and build the run's parts on ``plant``: the nominal and
-    true closed loops, the learner, the scenario and the warnings (``feedforward=False`` leaves out
-    the gravity feed-forward, which only running needs; ``step_limit(loop)`` gives the RK4 limit)."""
+def _loops(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop_step_limit) -> dict:
+    """Check every value that needs the plant but not the learner and build the run's loops on ``plant``: the
+    nominal and true closed loops, the scenario and the warnings (``feedforward=False`` leaves out the gravity
+    feed-forward, which only running needs; ``step_limit(loop)`` gives the RK4 limit)."""
     n = plant.n_joints
     check_memory(run_estimate(STREAMED_TRIALS, grid.n_samples, n), budget_bytes(cfg.sim.memory_budget_gb),
                  f"a run streaming trials of {grid.n_samples} samples × {n} joints", "raise sim.dt or shorten sim.T")
@@ -379,32 +381,82 @@ def _parts(cfg, grid: TimeGrid, plant, feedforward: bool = True, step_limit=loop
                       feedforward=gravity)
     check_reference_angles(cfg.reference, reference, grid, cfg.sim.q_bound)  # after ClosedLoop has checked sim.q_bound
     check_step(loop, step_limit(loop))
+    return {"nominal": nominal, "loop": loop, "scenario": scenario, "warnings": (ignored_keys,) if ignored_keys else ()}
+
+
+def _learner(cfg, nominal: ClosedLoop) -> tuple[Learner, tuple]:
+    """The learner of ``cfg`` on the ``nominal`` loop and its warnings (keys its kind ignores, eq. 9 not holding)."""
     learner, ignored = build_learner(cfg.learner, nominal)
-    notes = [note for note in (ignored_keys, ignored) if note]
+    notes = [ignored] if ignored else []
     residual = getattr(learner, "eq9_residual", np.zeros(1))
     if np.any(np.abs(residual) > 1e-9):
         notes.append(f"learner {cfg.learner.name!r}: eq. 9 does not hold, sum(A) - 1 = {residual.tolist()} "
                      "(the law then has no integral action on the input)")
-    return {"nominal": nominal, "loop": loop, "learner": learner, "scenario": scenario, "warnings": tuple(notes)}
+    return learner, tuple(notes)
 
 
-def build_run(cfg) -> dict:
-    """Build and check everything in a composed run config: the fields of a
-    :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict;
-    among them the feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`)
-    and the check of the feedback alone (:func:`flexilc.analysis.feedback_check.feedback_check`), whose warning
+def _checked_loops(cfg, grid: TimeGrid) -> dict:
+    """:func:`_loops` on the config's plant, with the reports of the nominal loop that a run writes: the
+    feasibility of the reference under ``plant.u_max`` (:func:`flexilc.analysis.feasibility.feasibility`) and
+    the check of the feedback alone (:func:`flexilc.analysis.feedback_check.feedback_check`), whose warning
     lines join the warnings when the reference needs more torque than the limits give or the feedback does not
     hold the arm on the reference (the latter is the report's ``warning``; it joins them unless the predicted
     trial 1 leaves the admissible set, which the run and the analysis then report as a divergence in trial 1)."""
-    grid = _checked_grid(cfg)
-    parts = _parts(cfg, grid, build_plant(cfg.plant))
-    report = feasibility(parts["nominal"])  # the torque the reference needs against plant.u_max, before any trial
-    check = feedback_check(parts["nominal"])  # the feedback alone holds the nominal arm on the reference
+    loops = _loops(cfg, grid, build_plant(cfg.plant))
+    report = feasibility(loops["nominal"])  # the torque the reference needs against plant.u_max, before any trial
+    check = feedback_check(loops["nominal"])  # the feedback alone holds the nominal arm on the reference
     check["warning"] = feedback_warning(check, feedback_text(cfg.feedback))
     shown = check["warning"] if check["trial1"]["diverged_t"] is None else None  # else trial 1's divergence says it
     notes = tuple(note for note in (feasibility_warning(report), shown) if note)
-    return dict(parts, warnings=parts["warnings"] + notes, feasibility=report, feedback_check=check, trials=int(cfg.trials),
-                seed=int(cfg.seed), keys=run_keys(cfg), config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
+    return dict(loops, checks=notes, feasibility=report, feedback_check=check)
+
+
+class BuildCache:
+    """What :func:`build_run` builds from the part of a config that is neither the learner, the seed, the
+    trial count nor the outputs, kept for the ``size`` configs built most recently: the plant, the loops and
+    the reports of :func:`_checked_loops` (about 60 ms of a build on the paper's arm), so that the jobs of a
+    sweep over seeds or learner gains build in a few ms each.
+
+    One cache serves one session (a sweep, a batch, a benchmark): a plant or reference read from a file is
+    taken as it was when first built. The learner is built afresh every time (a learner may keep state
+    between trials), and so is everything the config's values are checked by that the cache does not
+    cover (keys, ``trials``, ``seed``).
+    """
+
+    #: The config groups the cached part is built from.
+    GROUPS = ("plant", "feedback", "reference", "scenario", "sim")
+
+    def __init__(self, size: int = 16):
+        self.size = size
+        self._entries: OrderedDict[str, dict] = OrderedDict()
+
+    def loops(self, cfg, grid: TimeGrid) -> dict:
+        """:func:`_checked_loops` of ``cfg``, built or kept; the reports are copies the caller may change."""
+        key = repr([_plain(cfg[group]) for group in self.GROUPS])
+        if key in self._entries:
+            self._entries.move_to_end(key)
+        else:
+            self._entries[key] = _checked_loops(cfg, grid)
+            while len(self._entries) > self.size:
+                self._entries.popitem(last=False)
+        entry = self._entries[key]
+        return dict(entry, feasibility=copy.deepcopy(entry["feasibility"]),
+                    feedback_check=copy.deepcopy(entry["feedback_check"]))
+
+
+def build_run(cfg, cache: BuildCache | None = None) -> dict:
+    """Build and check everything in a composed run config: the fields of a
+    :class:`flexilc.experiment.experiment.Experiment` (``Experiment.from_config`` assembles them), as a dict;
+    among them the reports of the nominal loop (``feasibility``, ``feedback_check``, :func:`_checked_loops`),
+    whose warnings join those of the build. ``cache``: a :class:`BuildCache` kept across the builds of a
+    session, for the part of the config that is not the learner's, the seed or the trial count."""
+    grid = _checked_grid(cfg)
+    loops = _checked_loops(cfg, grid) if cache is None else cache.loops(cfg, grid)
+    learner, notes = _learner(cfg, loops["nominal"])
+    return dict(nominal=loops["nominal"], loop=loops["loop"], learner=learner, scenario=loops["scenario"],
+                warnings=loops["warnings"] + notes + loops["checks"], feasibility=loops["feasibility"],
+                feedback_check=loops["feedback_check"], trials=int(cfg.trials), seed=int(cfg.seed), keys=run_keys(cfg),
+                config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
 
 
 def check_run(cfg, cache: dict) -> None:
@@ -426,4 +478,4 @@ def check_run(cfg, cache: dict) -> None:
         if loop_key not in cache:
             cache[loop_key] = loop_step_limit(loop)
         return cache[loop_key]
-    _parts(cfg, grid, cache[plant_key], feedforward=False, step_limit=step_limit)
+    _learner(cfg, _loops(cfg, grid, cache[plant_key], feedforward=False, step_limit=step_limit)["nominal"])

@@ -77,11 +77,13 @@ class Experiment:
     memory_budget_gb: float | None = None
 
     @classmethod
-    def from_config(cls, cfg) -> Experiment:
-        """Build from a composed run config (see :mod:`flexilc.config.build`)."""
+    def from_config(cls, cfg, cache=None) -> Experiment:
+        """Build from a composed run config (see :mod:`flexilc.config.build`); ``cache``, a
+        :class:`~flexilc.config.build.BuildCache` kept across builds, builds the plant, the loops and their
+        reports once for the configs that differ only in the learner, the seed or the trial count."""
         from flexilc.config.build import build_run
 
-        return cls(**build_run(cfg))
+        return cls(**build_run(cfg, cache))
 
     @classmethod
     def from_overrides(cls, *overrides: str) -> Experiment:

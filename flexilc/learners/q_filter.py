@@ -84,34 +84,44 @@ def _initial_state(sos: np.ndarray) -> np.ndarray:
 
 
 @njit_cached()
-def _sosfilt(sos, zi_unit, x):  # pragma: no cover - compiled
-    """Direct-form-II-transposed sections along axis 0 of ``x`` (M, C), in place; column c starts from
-    ``zi_unit · x[0, c]``, the rest state for its first sample (``scipy.signal.sosfilt``)."""
-    zi = np.empty_like(zi_unit)
-    for c in range(x.shape[1]):
-        x0 = x[0, c]
+def _sosfilt(sos, zi_unit, x, backward):  # pragma: no cover - compiled
+    """Direct-form-II-transposed sections along axis 0 of ``x`` (M, C), in place, from the first sample to the
+    last (``backward``: from the last to the first, as on the reversed signal); column c starts from
+    ``zi_unit · x[start, c]``, the rest state for its first sample (``scipy.signal.sosfilt``). The columns
+    advance together, sample by sample, so that their recursions overlap in the processor."""
+    m, columns = x.shape
+    zi = np.empty((sos.shape[0], 2, columns))
+    start = m - 1 if backward else 0
+    for c in range(columns):
         for s in range(sos.shape[0]):
-            zi[s, 0] = zi_unit[s, 0] * x0
-            zi[s, 1] = zi_unit[s, 1] * x0
-        for n in range(x.shape[0]):
+            zi[s, 0, c] = zi_unit[s, 0] * x[start, c]
+            zi[s, 1, c] = zi_unit[s, 1] * x[start, c]
+    for i in range(m):
+        n = m - 1 - i if backward else i
+        for c in range(columns):
             cur = x[n, c]
             for s in range(sos.shape[0]):
-                new = sos[s, 0] * cur + zi[s, 0]
-                zi[s, 0] = sos[s, 1] * cur - sos[s, 4] * new + zi[s, 1]
-                zi[s, 1] = sos[s, 2] * cur - sos[s, 5] * new
+                new = sos[s, 0] * cur + zi[s, 0, c]
+                zi[s, 0, c] = sos[s, 1] * cur - sos[s, 4] * new + zi[s, 1, c]
+                zi[s, 1, c] = sos[s, 2] * cur - sos[s, 5] * new
                 cur = new
             x[n, c] = cur
 
 
-def _sosfiltfilt(sos: np.ndarray, zi_unit: np.ndarray, x: np.ndarray) -> np.ndarray:
+@njit_cached()
+def _sosfiltfilt(sos, zi_unit, x):  # pragma: no cover - compiled
     """Forward–backward ``sos`` along axis 0 of ``x`` (N, C), N ≥ 2, on the even extension of N − 1
-    samples at each end (``scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="even", padlen=N - 1)``)."""
+    samples at each end (``scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="even", padlen=N - 1)``):
+    one extended copy filtered in place both ways, so no reversed copy is made."""
     n = x.shape[0]
-    ext = np.concatenate([x[n - 1:0:-1], x, x[-2::-1]])
-    _sosfilt(sos, zi_unit, ext)
-    ext = np.ascontiguousarray(ext[::-1])
-    _sosfilt(sos, zi_unit, ext)
-    return ext[::-1][n - 1:2 * n - 1].copy()
+    ext = np.empty((3 * n - 2, x.shape[1]))
+    for i in range(n - 1):
+        ext[i] = x[n - 1 - i]
+        ext[2 * n - 1 + i] = x[n - 2 - i]
+    ext[n - 1:2 * n - 1] = x
+    _sosfilt(sos, zi_unit, ext, False)
+    _sosfilt(sos, zi_unit, ext, True)
+    return ext[n - 1:2 * n - 1].copy()
 
 
 @dataclass(frozen=True)
@@ -160,7 +170,7 @@ class ZeroPhaseLowPass:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Filter along time (axis 0); ``x`` has shape (N, ...) with N ≥ 2."""
         x = np.asarray(x, dtype=float)
-        return _sosfiltfilt(self._sos, self._zi, x.reshape(x.shape[0], -1)).reshape(x.shape)
+        return _sosfiltfilt(self._sos, self._zi, np.ascontiguousarray(x.reshape(x.shape[0], -1))).reshape(x.shape)
 
     def gain(self, omega: np.ndarray) -> np.ndarray:
         """|Q(e^{jωdt})| of the whole zero-phase filter, i.e. the one-pass magnitude squared.

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from dataclasses import replace
 
 import numpy as np
 
 from flexilc.errors import LearnerError
+from flexilc.jit import njit_cached
 from flexilc.learners import Learner
 from flexilc.learners.limits import CLIP, clip_input, limit_rule
-from flexilc.run.history import History
+from flexilc.run.history import TRIAL_ARRAYS, History
 from flexilc.run.outcome import INTERRUPTED, Outcome
 from flexilc.run.scenario import Scenario
 from flexilc.sim import ClosedLoop
@@ -22,11 +24,25 @@ def measured_errors(ref, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.n
     return np.stack([qd - q, dqd - dq, ddqd - ddq])
 
 
-def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref) -> np.ndarray:
+@njit_cached()
+def _state_errors(ref, x, ddq, out):  # pragma: no cover - compiled
+    """``out`` (3, N, n) = ``ref`` (3, N, n) minus (q, dq) of the states ``x`` (N, 4n) and ``ddq`` (N, n)."""
+    N, n = ddq.shape
+    for k in range(N):
+        for j in range(n):
+            out[0, k, j] = ref[0, k, j] - x[k, j]
+            out[1, k, j] = ref[1, k, j] - x[k, n + j]
+            out[2, k, j] = ref[2, k, j] - ddq[k, j]
+
+
+def trial_errors(loop: ClosedLoop, x: np.ndarray, ddq: np.ndarray, ref, out: np.ndarray | None = None) -> np.ndarray:
     """(e_q, e_dq, e_ddq) = desired minus true, shape (3, N, n), for states x (N, 4n) and ddq (N, n);
-    ``ref`` = (q_d, dq_d, ddq_d) on the same samples (a tuple, or an array of shape (3, N, n))."""
-    n = loop.n_joints
-    return measured_errors(ref, x[:, :n], x[:, n:2 * n], ddq)
+    ``ref`` = (q_d, dq_d, ddq_d) on the same samples (a tuple, or an array of shape (3, N, n)); written
+    into ``out`` (3, N, n) when given. The same numbers as :func:`measured_errors` on x's q and dq."""
+    N, n = np.shape(ddq)
+    out = np.empty((3, N, n)) if out is None else out
+    _state_errors(np.asarray(ref, dtype=np.float64), np.asarray(x, dtype=np.float64), np.asarray(ddq, dtype=np.float64), out)
+    return out
 
 
 def sample_reference(loop: ClosedLoop) -> np.ndarray:
@@ -36,7 +52,7 @@ def sample_reference(loop: ClosedLoop) -> np.ndarray:
 
 def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
                    outcome: Outcome | None = None, should_stop: Callable[[], bool] | None = None,
-                   reference: np.ndarray | None = None) -> Iterator[History]:
+                   reference: np.ndarray | None = None, out: History | None = None) -> Iterator[History]:
     """The one driver loop: run ``trials`` learning trials on the (true) closed loop, yielding each
     finished trial as a one-trial :class:`History` (``first_trial`` = its number). Only the learner's
     p past trials are kept, so memory does not grow with ``trials``.
@@ -63,6 +79,11 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
     reference : ndarray, shape (3, N, n), optional
         The reference on the grid, :func:`sample_reference` (sampled here when not given); every
         yielded History carries it.
+    out : History, optional
+        A history with room for ``trials`` trials (:meth:`History.blank <flexilc.run.history.History.blank>`):
+        trial k is written into its slot k − 1 and yielded as a view of it, so the whole run ends in one
+        block without a copy (:func:`run_trials`). Without it each trial gets arrays of its own, which
+        the caller may drop (memory does not grow with ``trials``).
 
     Notes
     -----
@@ -75,28 +96,32 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
     outcome = Outcome() if outcome is None else outcome
     rng = np.random.default_rng(seed)
     grid = loop.grid
+    t = grid.t
     reference = sample_reference(loop) if reference is None else reference
     x0 = loop.initial_state(scenario.delta)
-    n = loop.n_joints
+    N, n = grid.n_samples, loop.n_joints
     inputs: list[np.ndarray] = []  # v_k, v_{k-1}, ... most recent first, at most p
     measured: list[np.ndarray] = []
-    v = np.zeros((grid.n_samples, n))
+    v = np.zeros((N, n))
     clip = loop.limited and limit_rule(learner) == CLIP
     for k in range(1, trials + 1):
         if should_stop is not None and should_stop():
             outcome.status = INTERRUPTED
             return
-        result = loop.simulate(x0, v)
+        block = History.blank(t, reference, 1) if out is None else out
+        i = 0 if out is None else k - 1
+        result = loop.simulate(x0, v, out=(block.x[i], block.ddq[i], block.u[i]))
         if not result.ok:
             j = result.bad_sample
             q = result.x[j, :n]
             reason = ("non-finite state" if not np.all(np.isfinite(result.x[j])) or not np.all(np.isfinite(result.ddq[j]))
                       else f"|q| = {np.abs(q).max():.3g} rad beyond the bound {loop.q_bound:g} rad")
-            outcome.diverge(k, float(grid.t[j]), reason)
+            outcome.diverge(k, float(t[j]), reason)
             return
-        e = trial_errors(loop, result.x, result.ddq, reference)
-        yield History(t=grid.t, x=result.x[None], ddq=result.ddq[None], u=result.u[None], v=v[None], errors=e[None],
-                      reference=reference, first_trial=k)
+        e = trial_errors(loop, result.x, result.ddq, reference, out=block.errors[i])
+        block.v[i] = v
+        yield History(t=t, x=block.x[i:i + 1], ddq=block.ddq[i:i + 1], u=block.u[i:i + 1], v=block.v[i:i + 1],
+                      errors=block.errors[i:i + 1], reference=reference, first_trial=k)
         inputs.insert(0, v)
         measured.insert(0, scenario.measure(e, rng))
         del inputs[learner.order:], measured[learner.order:]
@@ -121,13 +146,13 @@ def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: i
     """
     outcome = Outcome()
     reference = sample_reference(loop)
-    kept = []
-    for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop, reference):
-        kept.append(trial)
+    out = History.blank(loop.grid.t, reference, trials, outcome)
+    done = 0
+    for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop, reference, out):
+        done = trial.first_trial
         if on_trial is not None:
-            on_trial(trial.first_trial)
-    if not kept:
-        return History.empty(loop.grid.t, reference, outcome=outcome)
-    return History(t=loop.grid.t, x=np.concatenate([h.x for h in kept]), ddq=np.concatenate([h.ddq for h in kept]),
-                   u=np.concatenate([h.u for h in kept]), v=np.concatenate([h.v for h in kept]),
-                   errors=np.concatenate([h.errors for h in kept]), reference=reference, outcome=outcome)
+            on_trial(done)
+    if done == trials:
+        return out
+    # diverged or interrupted: the finished trials in arrays of their own, so the rest of the block is freed
+    return replace(out, **{name: getattr(out, name)[:done].copy() for name in TRIAL_ARRAYS})

@@ -7,12 +7,36 @@ from functools import cached_property
 
 import numpy as np
 
+from flexilc.jit import njit_cached
 from flexilc.run.outcome import Outcome
 
 SIGNALS = ("e_q", "e_dq", "e_ddq")
 #: A commanded torque is saturated when |u| > u_max + this, N·m: the drive's clip changes it by more than a
 #: micro-N·m (an update that puts u on the limit lands within its solver's tolerance of it, not beyond).
 SATURATION_TOL = 1e-6
+#: The per-trial arrays of a :class:`History`, trial first.
+TRIAL_ARRAYS = ("x", "ddq", "u", "v", "errors")
+
+
+@njit_cached()
+def _over_samples(a, above):  # pragma: no cover - compiled
+    """Per row b and joint j of ``a`` (B, N, n), over the N samples: max |a| (NaN if any sample is), the sum
+    of a² added sample after sample, and the number of samples with |a| > ``above[j]``; each (B, n)."""
+    B, N, n = a.shape
+    peak, squares, beyond = np.empty((B, n)), np.zeros((B, n)), np.zeros((B, n))
+    for b in range(B):
+        for j in range(n):
+            peak[b, j] = abs(a[b, 0, j])
+        for k in range(N):
+            for j in range(n):
+                x = a[b, k, j]
+                m = abs(x)
+                if m > peak[b, j] or np.isnan(m):
+                    peak[b, j] = m
+                squares[b, j] += x * x
+                if m > above[j]:
+                    beyond[b, j] += 1.0
+    return peak, squares, beyond
 
 
 @dataclass
@@ -90,14 +114,21 @@ class History:
         return self.v.shape[2]
 
     @classmethod
+    def blank(cls, t: np.ndarray, reference: np.ndarray, trials: int, outcome: Outcome | None = None,
+              keys: dict | None = None, u_max: np.ndarray | None = None) -> History:
+        """A history with room for ``trials`` trials on the grid ``t`` (N,) for the reference (3, N, n), its
+        arrays allocated but not filled (a driver writes each trial into its slot), ending as ``outcome``."""
+        N, n = reference.shape[1], reference.shape[2]
+        return cls(t=t, x=np.empty((trials, N, 4 * n)), ddq=np.empty((trials, N, n)), u=np.empty((trials, N, n)),
+                   v=np.empty((trials, N, n)), errors=np.empty((trials, 3, N, n)), reference=reference,
+                   outcome=outcome or Outcome(), keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}),
+                   u_max=u_max)
+
+    @classmethod
     def empty(cls, t: np.ndarray, reference: np.ndarray, keys: dict | None = None,
               outcome: Outcome | None = None, u_max: np.ndarray | None = None) -> History:
         """A history with no trial on the grid ``t`` (N,) for the reference (3, N, n), ending as ``outcome``."""
-        N, n = reference.shape[1], reference.shape[2]
-        return cls(t=t, x=np.empty((0, N, 4 * n)), ddq=np.empty((0, N, n)), u=np.empty((0, N, n)),
-                   v=np.empty((0, N, n)), errors=np.empty((0, 3, N, n)), reference=reference,
-                   outcome=outcome or Outcome(), keys=dict(keys or {"learner": "learner", "scenario": "nominal", "seed": 0}),
-                   u_max=u_max)
+        return cls.blank(t, reference, 0, outcome, keys, u_max)
 
     @property
     def trial_numbers(self) -> np.ndarray:
@@ -112,15 +143,34 @@ class History:
                           first_trial=self.first_trial + i, u_max=self.u_max)
 
     @cached_property
+    def _error_pass(self) -> tuple[np.ndarray, np.ndarray]:
+        """max_t |e| and Σ_t e² per trial, error signal and joint, each (K, 3, n), from one compiled pass."""
+        K, _, N, n = self.errors.shape
+        peak, squares, _ = _over_samples(np.ascontiguousarray(self.errors).reshape(3 * K, N, n), np.full(n, np.inf))
+        return peak.reshape(K, 3, n), squares.reshape(K, 3, n)
+
+    @cached_property
+    def _torque_pass(self) -> tuple[np.ndarray, np.ndarray]:
+        """Peak commanded |u| and the number of samples beyond u_max (+ :data:`SATURATION_TOL`), each (K, n)."""
+        peak, _, beyond = _over_samples(np.ascontiguousarray(self.u), self.limits + SATURATION_TOL)
+        return peak, beyond
+
+    @cached_property
     def max_abs_all(self) -> np.ndarray:
         """max_t |e| per trial, error signal (:data:`SIGNALS`) and joint, shape (K, 3, n); computed once,
         so every output of a trial (summary.parquet, run.rrd, run.json) shares it."""
-        return np.abs(self.errors).max(axis=2)
+        return self._error_pass[0]
 
     @cached_property
     def rms_all(self) -> np.ndarray:
-        """RMS over the trial per trial, error signal and joint, shape (K, 3, n); computed once."""
-        return np.sqrt(np.mean(self.errors ** 2, axis=2))
+        """RMS over the trial per trial, error signal and joint, shape (K, 3, n); computed once.
+
+        The sum over the samples is NumPy's ``np.mean(errors ** 2, axis=2)`` to the last bit: NumPy adds an
+        axis that is not the innermost one sample after sample, as :func:`_over_samples` does; with one joint
+        the samples are the innermost axis, which NumPy sums pairwise, so that case is left to NumPy."""
+        if self.n_joints < 2 or not self.errors.flags.c_contiguous:
+            return np.sqrt(np.mean(self.errors ** 2, axis=2))
+        return np.sqrt(self._error_pass[1] / self.errors.shape[2])
 
     @property
     def limits(self) -> np.ndarray:
@@ -130,13 +180,13 @@ class History:
     @cached_property
     def max_abs_u(self) -> np.ndarray:
         """Peak commanded |u| per trial and joint, N·m, shape (K, n)."""
-        return np.abs(self.u).max(axis=1)
+        return self._torque_pass[0]
 
     @cached_property
     def sat_frac(self) -> np.ndarray:
         """Fraction of the samples of each trial where the drive saturates, |u| > u_max (+ :data:`SATURATION_TOL`),
         per trial and joint, shape (K, n), in [0, 1] (0 without a limit)."""
-        return np.mean(np.abs(self.u) > self.limits + SATURATION_TOL, axis=1)
+        return self._torque_pass[1] / self.u.shape[1]
 
     def max_abs(self, signal: str = "e_q") -> np.ndarray:
         """max_t |signal| per trial and joint, shape (K, n)."""

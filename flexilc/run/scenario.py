@@ -54,5 +54,6 @@ class Scenario:
         """Errors as the learner sees them: e = y_d − (y + n), input and output shape (3, N, n)."""
         if not self.noisy:
             return errors
-        std = np.asarray(self.noise_std)[:, None, None]
-        return errors - std * rng.standard_normal(errors.shape)
+        noise = rng.standard_normal(errors.shape)
+        noise *= np.asarray(self.noise_std)[:, None, None]
+        return np.subtract(errors, noise, out=noise)

@@ -124,12 +124,16 @@ class ClosedLoop:
         delta = np.zeros(n) if delta is None or len(delta) == 0 else np.broadcast_to(np.asarray(delta, dtype=float), (n,))
         return self.plant.rest_state(qd0 + delta)
 
-    def simulate(self, x0: np.ndarray, v: np.ndarray) -> TrialResult:
-        """Run one trial from ``x0`` (shape (4n,)) with learning input ``v`` (N·m, shape (N, n))."""
+    def simulate(self, x0: np.ndarray, v: np.ndarray, out: tuple | None = None) -> TrialResult:
+        """Run one trial from ``x0`` (shape (4n,)) with learning input ``v`` (N·m, shape (N, n)).
+
+        ``out``: the result's arrays (x (N, 4n), ddq (N, n), u (N, n), C-contiguous float64) to write
+        into, for a caller that keeps every trial in one block (:func:`flexilc.run.driver.run_trials`);
+        fresh ones when None."""
         N, n = self.grid.n_samples, self.n_joints
         if np.shape(v) != (N, n):
             raise ValueError(f"v must have shape {(N, n)}, got {np.shape(v)}")
-        X, DDQ, U = np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))
+        X, DDQ, U = (np.empty((N, 4 * n)), np.empty((N, n)), np.empty((N, n))) if out is None else out
         p, fb, ref_p = self._packed
         rk4_trial = trial_kernel(self.plant, self.reference)
         bad = rk4_trial(p, fb, ref_p, np.asarray(x0, dtype=np.float64), self.kernel_input(v), self.grid.dt,

@@ -99,3 +99,37 @@ def test_a_shipped_option_without_its_schema_is_built_on_it(tmp_path):
     built, again = Experiment.from_config(cfg), Experiment.from_config(saved)
     assert again.learner.lead == built.learner.lead == 155 and again.learner.B.tolist() == built.learner.B.tolist()
     assert again.loop.plant.kernel_params().tolist() == built.loop.plant.kernel_params().tolist()
+
+
+def test_a_build_cache_builds_the_loops_once_per_config_and_gives_what_a_build_without_it_gives(monkeypatch):
+    """Jobs that differ in the seed or the learner's gains share the plant, the loops and their reports; each gets
+    a learner of its own and reports it may change; a changed plant, or more configs than the cache holds, build again."""
+    from flexilc.config import build
+    real, calls = build.feasibility, []
+    monkeypatch.setattr(build, "feasibility", lambda loop: calls.append(1) or real(loop))
+    cache = build.BuildCache(size=2)
+    overrides = [["learner=pd_q_first", "scenario=disturbance", "seed=3"], ["learner=pd_q_first", "scenario=disturbance",
+                                                                           "seed=4", "learner.B=[30]"]]
+    cached = [Experiment.from_config(compose_config(o), cache) for o in overrides]
+    assert len(calls) == 1 and cached[0].loop is cached[1].loop and cached[0].learner is not cached[1].learner
+    for exp, o in zip(cached, overrides, strict=True):
+        alone = Experiment.from_config(compose_config(o))
+        assert (exp.warnings, exp.feasibility, exp.feedback_check, exp.keys, exp.learner.B.tolist()) == (
+            alone.warnings, alone.feasibility, alone.feedback_check, alone.keys, alone.learner.B.tolist())
+    cached[0].feedback_check["ok"] = "changed"
+    calls.clear()
+    assert Experiment.from_config(compose_config(overrides[0]), cache).feedback_check["ok"] is True and not calls
+    for plant in ("plant.K=[900,900]", "plant.K=[800,800]"):
+        Experiment.from_config(compose_config([*overrides[0], plant]), cache)
+    Experiment.from_config(compose_config(overrides[0]), cache)  # pushed out by the two plants: built again
+    assert len(calls) == 3
+
+
+def test_a_build_cache_still_refuses_a_bad_seed_trial_count_or_learner_value():
+    from flexilc.config.build import BuildCache
+    cache = BuildCache()
+    Experiment.from_config(compose_config(["learner=pd_q_first"]), cache)
+    for bad, words in [("seed=-1", "seed must be ≥ 0"), ("trials=0", "trials must be ≥ 1"),
+                       ("learner.lead=100000", "learner.lead must be in")]:
+        with pytest.raises(ConfigError, match=words):
+            Experiment.from_config(compose_config(["learner=pd_q_first", bad]), cache)

@@ -115,3 +115,30 @@ def test_an_unsolved_constrained_update_falls_back_to_the_clip_and_says_so(tmp_p
                      "the input is the clipped unconstrained update"]
     warned = [line for line in capsys.readouterr().err.splitlines() if "learner:" in line]
     assert warned == [f"flexilc: warning: learner: {notes[0]}"]
+
+
+def test_a_whole_run_is_its_streamed_trials_in_one_block_and_a_diverged_one_keeps_only_its_own_trials():
+    """run_trials writes each trial into its slot of one block; the streamed trials (no block) are the same
+    numbers. A run that ends early keeps its finished trials in arrays of their own, not views of the block."""
+    from flexilc.run.driver import iterate_trials
+    loop, learner, scenario = _disturbance()
+    whole = run_trials(loop, learner, scenario, 3, 5)
+    streamed = list(iterate_trials(loop, learner, scenario, 3, 5))
+    for name in ("x", "ddq", "u", "v", "errors"):
+        np.testing.assert_array_equal(getattr(whole, name), np.concatenate([getattr(h, name) for h in streamed]))
+    assert [h.first_trial for h in streamed] == [1, 2, 3]
+    asked = iter([False, False, True])  # asked before trials 1, 2 and 3
+    stopped = run_trials(loop, learner, scenario, 4, 5, should_stop=lambda: next(asked))
+    assert stopped.status == "interrupted" and stopped.n_trials == 2
+    assert stopped.x.base is None and stopped.errors.base is None
+    np.testing.assert_array_equal(stopped.errors, whole.errors[:2])
+
+
+def test_the_compiled_trial_errors_are_the_measured_errors_of_the_states():
+    from flexilc.run.driver import measured_errors, trial_errors
+    s = setup_for("scenario=disturbance", "trials=1")
+    h = run_trials(s.loop, s.learner, s.scenario, 1, 0)
+    x, ddq = h.x[0], h.ddq[0]
+    expected = measured_errors(h.reference, x[:, :2], x[:, 2:4], ddq)
+    np.testing.assert_array_equal(trial_errors(s.loop, x, ddq, tuple(h.reference)), expected)
+    np.testing.assert_array_equal(h.errors[0], expected)
