@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +51,7 @@ def figures(run_dir: Path, out_dir: Path | None = None) -> tuple[Path, list[str]
     spec = load_reproduce_config()
     runs = find_runs(run_dir, report=skip_line)
     out = Path(out_dir) if out_dir else Path(run_dir) / "figures"
-    return out, render_all(runs, spec.groups, list(spec.shown_trials), out)
+    return out, render_all(runs, spec.groups, list(spec.shown_trials), out, workers=os.cpu_count() or 1)
 
 
 #: Overrides that would change what reproduce compares, and the fewest trials its verdicts need.
@@ -79,20 +80,25 @@ def check_reproduce_overrides(extra: list[str], spec: ReproduceConfig) -> None:
 
 
 def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
-    """Run every section 6 preset as one Hydra multirun, then figures and report.md."""
+    """Run every section 6 preset as one Hydra multirun, then figures and report.md.
+
+    The sweep runs on flexilc's launcher (``hydra/launcher=flexilc``: warm workers, one per core; the runs'
+    files are the basic launcher's, bit for bit in their Parquet tables) unless ``extra`` names a launcher,
+    and the figures are drawn one per core (:func:`flexilc.plots.trials.render_all`)."""
     started = time.perf_counter()
     spec = load_reproduce_config()
     check_reproduce_overrides(extra, spec)
     presets = section6_presets(spec)
     runs_dir = out_dir / "runs"
-    run_hydra(run_task, ["-m", f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
+    launcher = [] if any(arg.startswith("hydra/launcher=") for arg in extra) else ["hydra/launcher=flexilc"]
+    run_hydra(run_task, ["-m", *launcher, f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
                             "hydra.sweep.subdir=${hydra.job.num}_${learner.name}_${scenario.name}",
                             "+hydra.callbacks.progress._target_=flexilc.cli.progress.RunProgress",
                             f"+hydra.callbacks.progress.total={len(presets)}", "hydra/hydra_logging=disabled",
                             "hydra/job_logging=disabled", *extra])
     runs = find_runs(runs_dir, report=skip_line)
     fig_dir = out_dir / "figures"
-    files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir)
+    files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir, workers=os.cpu_count() or 1)
     wall = time.perf_counter() - started
     path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
                                 files, wall_s=wall, also_shown=spec.also_shown)

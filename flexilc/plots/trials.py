@@ -4,6 +4,9 @@ the drives' limits (peak commanded |u| and the saturated fraction)."""
 
 from __future__ import annotations
 
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -99,13 +102,9 @@ def torque_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
         return save(fig, out_dir, stem)
 
 
-def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path) -> list[str]:
-    """Per scenario and family (learners compared on one figure): both figures, named
-    ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``, and the torque figure
-    ``torque_<scenario>_<family>`` of the runs whose drives had a torque limit. A learner in no family,
-    or the only one of its family among ``runs`` (a single run), gets figures named after it
-    (``errors_nominal_first_order``). Returns the written file names."""
-    files = []
+def figure_tasks(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int]) -> list[tuple]:
+    """The figures of :func:`render_all` in order, each as ``(draw, stem)``: ``draw(out_dir, stem)`` saves it."""
+    tasks = []
     by_scenario: dict[str, dict[str, SavedRun]] = {}
     for run in runs:
         by_scenario.setdefault(run.scenario, {})[run.learner] = run
@@ -119,12 +118,43 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
             name = name if len(group) > 1 else group[0].learner  # one learner of a family: named after it
             with_errors = [run for run in group if run.histories != "summary"]
             if with_errors:
-                files += error_time_figure(with_errors, trials, out_dir, f"errors_{scenario}_{name}")
-            files += convergence_figure(group, out_dir, f"convergence_{scenario}_{name}")
+                tasks.append((partial(error_time_figure, with_errors, trials), f"errors_{scenario}_{name}"))
+            tasks.append((partial(convergence_figure, group), f"convergence_{scenario}_{name}"))
             with_torque = [run for run in group if limited(run)]
             if with_torque:
-                files += torque_figure(with_torque, out_dir, f"torque_{scenario}_{name}")
+                tasks.append((partial(torque_figure, with_torque), f"torque_{scenario}_{name}"))
         shown = [group for group in groups.values() if group]
         if len(shown) > 1:  # every learner of the scenario on one log axis
-            files += convergence_figure([run for group in shown for run in group], out_dir, f"convergence_{scenario}_all")
+            tasks.append((partial(convergence_figure, [run for group in shown for run in group]),
+                          f"convergence_{scenario}_all"))
+    return tasks
+
+
+def _draw(task: tuple, out_dir: Path) -> list[str]:
+    """Draw and save one figure task of :func:`figure_tasks`; its file names."""
+    draw, stem = task
+    return draw(out_dir, stem)
+
+
+def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path,
+               workers: int = 1) -> list[str]:
+    """Per scenario and family (learners compared on one figure): both figures, named
+    ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``, and the torque figure
+    ``torque_<scenario>_<family>`` of the runs whose drives had a torque limit. A learner in no family,
+    or the only one of its family among ``runs`` (a single run), gets figures named after it
+    (``errors_nominal_first_order``). Returns the written file names.
+
+    ``workers`` > 1 draws the figures in that many processes (matplotlib's text layout makes a figure
+    about 0.5 s of CPU, so the 21 of ``flexilc reproduce`` take 10 s on one core); each loads its runs'
+    tables itself. The files are the same either way; a failed write raises in this process."""
+    tasks = figure_tasks(runs, families, trials)
+    if workers > 1 and len(tasks) > 1:
+        # forkserver: the calling process may hold threads (Rerun's) that make a plain fork hang now and then
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+            drawn = list(pool.map(_draw, tasks, [out_dir] * len(tasks)))
+    else:
+        drawn = [_draw(task, out_dir) for task in tasks]
+    files = [f for names in drawn for f in names]
     return [f for f in files if f.endswith(".png")] + [f for f in files if f.endswith(".pdf")]

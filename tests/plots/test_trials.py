@@ -83,3 +83,17 @@ def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
         assert list(limit.get_ydata()) == [20.0, 20.0] and limit.get_linestyle() == "--"
         np.testing.assert_allclose(axes[1, j].get_lines()[0].get_ydata(), 100 * s[s.joint == j + 1].sort_values("trial").sat_frac)
     assert s.sat_frac.max() > 0
+
+
+def test_figures_drawn_in_worker_processes_are_the_files_drawn_in_this_one(tmp_path):
+    """render_all(workers=2) hands each figure to a process of its own pool: the same names in the same
+    order and the same PNG bytes as drawn one after another here."""
+    out = tmp_path / "runs"
+    for learner in ("pd_q_first", "pd_q_third"):
+        exp = Experiment.from_overrides(f"learner={learner}", "trials=3", "sim.T=1.0")
+        exp.save(exp.run(), out / learner, rerun=False)
+    here = trial_plots.render_all(find_runs(out), FAMILIES, SHOWN, tmp_path / "here")
+    pooled = trial_plots.render_all(find_runs(out), FAMILIES, SHOWN, tmp_path / "pooled", workers=2)
+    assert pooled == here and len(here) == 4, here  # the family's errors and convergence, PNG and PDF
+    for name in (f for f in here if f.endswith(".png")):
+        assert (tmp_path / "pooled" / name).read_bytes() == (tmp_path / "here" / name).read_bytes(), name
