@@ -102,6 +102,10 @@ def torque_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
         return save(fig, out_dir, stem)
 
 
+#: The fewest figures per worker process for which :func:`render_all` starts a pool.
+POOL_MIN_FIGURES = 2
+
+
 def figure_tasks(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int]) -> list[tuple]:
     """The figures of :func:`render_all` in order, each as ``(draw, stem)``: ``draw(out_dir, stem)`` saves it."""
     tasks = []
@@ -146,13 +150,16 @@ def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: lis
 
     ``workers`` > 1 draws the figures in that many processes (matplotlib's text layout makes a figure
     about 0.5 s of CPU, so the 21 of ``flexilc reproduce`` take 10 s on one core); each loads its runs'
-    tables itself. The files are the same either way; a failed write raises in this process."""
+    tables itself, and starting them costs about a second (each imports matplotlib and flexilc), so a pool is
+    used for at least :data:`POOL_MIN_FIGURES` figures per worker. The files are the same either way; a failed
+    write raises in this process."""
     tasks = figure_tasks(runs, families, trials)
-    if workers > 1 and len(tasks) > 1:
+    workers = min(workers, len(tasks) // POOL_MIN_FIGURES)
+    if workers > 1:
         # forkserver: the calling process may hold threads (Rerun's) that make a plain fork hang now and then
         methods = multiprocessing.get_all_start_methods()
         context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=context) as pool:
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
             drawn = list(pool.map(_draw, tasks, [out_dir] * len(tasks)))
     else:
         drawn = [_draw(task, out_dir) for task in tasks]
