@@ -7,6 +7,12 @@ system C compiler at -O2 when one is available. The third is the compiled kernel
 reference sampled at every step of the grid and read back as ``reference=table`` reads a file
 (:func:`flexilc.reference.spline.spline`: the quintic spline's polynomials, one interval per sample),
 so ``table_ratio`` is what a sampled reference costs against the closed-form one.
+
+:func:`run_cost` sets a whole run against its kernel, alternately in one process (issue 19): the 30 trials
+of :data:`RUN_COST` simulated alone, the same run in memory (``Experiment.run``) and as ``flexilc run``
+writes it (``Experiment.run_to``, summary only), and 128 experiments that differ only in ``seed`` built
+from one composition (the sweeper's :class:`~hydra_plugins.flexilc_sweeper.flexilc_sweeper.JobConfigs`,
+as a sweep's jobs are) with one :class:`~flexilc.config.build.BuildCache`.
 """
 
 from __future__ import annotations
@@ -26,6 +32,10 @@ from flexilc.reference.spline import spline
 from flexilc.sim import ClosedLoop
 
 C_SOURCE = Path(__file__).parents[1] / "sim" / "kernel_c.c"
+#: The run :func:`run_cost` times: the paper's arm, the pd_q_first law, section 6.3's disturbance (noise, m2 × 1.2).
+RUN_COST = ("learner=pd_q_first", "scenario=disturbance")
+#: How many experiments (seeds 0, 1, …) :func:`run_cost` builds from one composed config.
+SEEDS = 128
 
 
 def _compile_c(workdir: Path):
@@ -113,3 +123,72 @@ def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
         result["c_trial_ms"] = None
         result["c_skipped"] = why
     return result
+
+
+def _median_ms(times: list[float]) -> float:
+    return round(1e3 * float(np.median(times)), 2)
+
+
+def run_cost(overrides: list[str] | tuple = (), repeats: int = 7) -> dict:
+    """What a run of :data:`RUN_COST` (plus ``overrides``) costs against its kernel, medians of ``repeats``
+    rounds, each timing in turn (so machine noise hits them alike):
+
+    - ``kernel_30_trials_ms``: the run's trials simulated alone, ``loop.simulate`` on the true loop from the
+      run's initial state with the inputs v_k the run learnt, one call after another (ms for all trials);
+    - ``run_30_trials_ms``: ``Experiment.run()``, the trials in memory (the driver, noise, learner updates,
+      History), and ``run_kernel_ratio`` = run / kernel;
+    - ``run_to_30_trials_ms``: ``Experiment.run_to(dir, rerun=False, histories="summary")``, what a
+      ``flexilc run`` job does after its build (summary.parquet and run.json), and ``run_to_kernel_ratio``;
+    - ``build_128_seeds_s``: :data:`SEEDS` experiments, seeds 0 … 127, built from one composed config
+      (``compose_ms``, once), each job's config made by the sweeper's ``JobConfigs`` and built with one
+      fresh ``BuildCache`` per round (median of 3 rounds), against ``build_uncached_ms``, one build without it.
+
+    The number of trials is the config's (``trials``, 30 by default: ``trials`` in the result).
+    """
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from flexilc.config.build import BuildCache
+    from flexilc.config.compose import compose_config
+    from flexilc.experiment.experiment import Experiment
+    from hydra_plugins.flexilc_sweeper.flexilc_sweeper import JobConfigs
+
+    t0 = time.perf_counter()
+    cfg = compose_config([*RUN_COST, *overrides])
+    compose_ms = 1e3 * (time.perf_counter() - t0)
+    exp = Experiment.from_config(cfg)
+    history = exp.run()  # compiled (or loaded) before the timing; its inputs are the ones the kernel is timed on
+    if history.status != "complete":
+        raise DivergenceError(history.diverged_trial or 1, history.diverged_t or 0.0,
+                              f"the benchmark run {' '.join(RUN_COST)} did not complete ({history.status})")
+    loop, x0, inputs = exp.loop, exp.loop.initial_state(exp.scenario.delta), list(history.v)
+    times: dict[str, list[float]] = {"kernel": [], "run": [], "run_to": []}
+    with tempfile.TemporaryDirectory() as out_dir:
+        def run_to():
+            exp.run_to(out_dir, rerun=False, histories="summary")
+
+        def kernel():
+            for v in inputs:
+                loop.simulate(x0, v)
+        for _ in range(repeats):
+            for name, call in (("kernel", kernel), ("run", exp.run), ("run_to", run_to)):
+                t0 = time.perf_counter()
+                call()
+                times[name].append(time.perf_counter() - t0)
+    parsed = [OverridesParser.create().parse_overrides([f"seed={seed}"]) for seed in range(SEEDS)]
+    jobs = JobConfigs(cfg)
+    builds, uncached = [], []
+    for _ in range(3):
+        cache = BuildCache()
+        t0 = time.perf_counter()
+        for job in parsed:
+            Experiment.from_config(jobs.job(job), cache)
+        builds.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        Experiment.from_config(jobs.job([]))
+        uncached.append(time.perf_counter() - t0)
+    kernel_ms, run_ms, run_to_ms = (_median_ms(times[name]) for name in ("kernel", "run", "run_to"))
+    return {"run_cost_config": " ".join([*RUN_COST, *overrides]), "trials": exp.trials, "run_cost_repeats": repeats,
+            "kernel_30_trials_ms": kernel_ms, "run_30_trials_ms": run_ms, "run_to_30_trials_ms": run_to_ms,
+            "run_kernel_ratio": round(run_ms / kernel_ms, 3), "run_to_kernel_ratio": round(run_to_ms / kernel_ms, 3),
+            "compose_ms": round(compose_ms, 1), "build_128_seeds_s": round(float(np.median(builds)), 3),
+            "build_uncached_ms": _median_ms(uncached)}

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flexilc.errors import ConfigError
+from flexilc.jit import njit_cached
 from flexilc.learners.limits import CLIP, DRIVE, check_constraints
 from flexilc.learners.q_filter import ZeroPhaseLowPass
 
@@ -67,6 +68,15 @@ def shift_lead(x: np.ndarray, lead: int) -> np.ndarray:
     out = np.zeros_like(x)
     out[:-lead] = x[lead:]
     return out
+
+
+@njit_cached()
+def _add_term(v_next, a, v, b, eps):  # pragma: no cover - compiled
+    """v_next += a·v + b·ε in place, one sample and joint at a time (NumPy's ``v_next += a * v + b * eps``
+    without its three temporaries); ``a``, ``b`` (n,), the rest (N, n)."""
+    for k in range(v.shape[0]):
+        for j in range(v.shape[1]):
+            v_next[k, j] += a[j] * v[k, j] + b[j] * eps[k, j]
 
 
 @dataclass(frozen=True)
@@ -153,7 +163,7 @@ class HigherOrderILC:
         """
         if len(past_inputs) != len(past_eps) or not past_inputs:
             raise ValueError("need the same positive number of past inputs and past errors")
-        v_next = np.zeros_like(past_inputs[0])
+        v_next = np.zeros(np.shape(past_inputs[0]))
         for i, (v_i, eps_i) in enumerate(zip(past_inputs[: self.order], past_eps[: self.order], strict=True)):
-            v_next += self.A[i] * v_i + self.B[i] * eps_i
+            _add_term(v_next, self.A[i], np.asarray(v_i, dtype=float), self.B[i], np.asarray(eps_i, dtype=float))
         return self.q_filter(v_next) if self.q_filter is not None else v_next

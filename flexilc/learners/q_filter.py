@@ -84,11 +84,12 @@ def _initial_state(sos: np.ndarray) -> np.ndarray:
 
 
 @njit_cached()
-def _sosfilt(sos, zi_unit, x, backward):  # pragma: no cover - compiled
+def _sosfilt(sos, zi_unit, x, backward, stop):  # pragma: no cover - compiled
     """Direct-form-II-transposed sections along axis 0 of ``x`` (M, C), in place, from the first sample to the
-    last (``backward``: from the last to the first, as on the reversed signal); column c starts from
-    ``zi_unit · x[start, c]``, the rest state for its first sample (``scipy.signal.sosfilt``). The columns
-    advance together, sample by sample, so that their recursions overlap in the processor."""
+    last (``backward``: from the last down to sample ``stop``, as on the reversed signal, the samples before
+    ``stop`` left as they are); column c starts from ``zi_unit · x[start, c]``, the rest state for its first
+    sample (``scipy.signal.sosfilt``). The columns advance together, sample by sample, so that their
+    recursions overlap in the processor."""
     m, columns = x.shape
     zi = np.empty((sos.shape[0], 2, columns))
     start = m - 1 if backward else 0
@@ -96,7 +97,7 @@ def _sosfilt(sos, zi_unit, x, backward):  # pragma: no cover - compiled
         for s in range(sos.shape[0]):
             zi[s, 0, c] = zi_unit[s, 0] * x[start, c]
             zi[s, 1, c] = zi_unit[s, 1] * x[start, c]
-    for i in range(m):
+    for i in range(m - stop if backward else m):
         n = m - 1 - i if backward else i
         for c in range(columns):
             cur = x[n, c]
@@ -112,15 +113,16 @@ def _sosfilt(sos, zi_unit, x, backward):  # pragma: no cover - compiled
 def _sosfiltfilt(sos, zi_unit, x):  # pragma: no cover - compiled
     """Forward–backward ``sos`` along axis 0 of ``x`` (N, C), N ≥ 2, on the even extension of N − 1
     samples at each end (``scipy.signal.sosfiltfilt(sos, x, axis=0, padtype="even", padlen=N - 1)``):
-    one extended copy filtered in place both ways, so no reversed copy is made."""
+    one extended copy filtered in place forward, then backward down to the first sample kept (the
+    backward pass over the left extension only makes samples the result drops)."""
     n = x.shape[0]
     ext = np.empty((3 * n - 2, x.shape[1]))
     for i in range(n - 1):
         ext[i] = x[n - 1 - i]
         ext[2 * n - 1 + i] = x[n - 2 - i]
     ext[n - 1:2 * n - 1] = x
-    _sosfilt(sos, zi_unit, ext, False)
-    _sosfilt(sos, zi_unit, ext, True)
+    _sosfilt(sos, zi_unit, ext, False, 0)
+    _sosfilt(sos, zi_unit, ext, True, n - 1)
     return ext[n - 1:2 * n - 1].copy()
 
 

@@ -100,3 +100,18 @@ def test_pd_q_first_with_a_sixth_order_q_filter_converges():
     h = Experiment.from_overrides("learner=pd_q_first", "learner.q_filter.order=6", "trials=10").run()
     peak = h.max_abs("e_q").max(axis=1)
     assert h.status == "complete" and peak[-1] < 0.05 * peak[0], peak
+
+
+def test_the_compiled_update_is_numpys_sum_of_eq7_terms_to_the_last_bit(rng):
+    """v_{k+1} = Σ (A_i v_i + B_i ε_i), added term by term onto zeros, as NumPy's expression gives it (signed
+    zeros included: a negative gain on a zero error, past the lead's horizon)."""
+    A, B = rng.standard_normal((3, 2)), -np.abs(rng.standard_normal((3, 2)))
+    law = HigherOrderILC(A=A, B=B, error=ErrorSignal(w_q=1.0, w_dq=0.5, w_ddq=0.0), lead=40)
+    vs = [rng.standard_normal((300, 2)) * 10.0 ** rng.uniform(-3, 3) for _ in range(3)]
+    vs[0][:, 1] = 0.0
+    eps = [law.learning_error(rng.standard_normal((3, 300, 2))) for _ in range(3)]
+    expected = np.zeros((300, 2))
+    for i in range(3):
+        expected += A[i] * vs[i] + B[i] * eps[i]
+    assert np.array_equal(law.update(vs, eps), expected) and np.array_equal(np.signbit(law.update(vs[:1], eps[:1])),
+                                                                            np.signbit(A[0] * vs[0] + B[0] * eps[0] + 0.0))
