@@ -7,7 +7,6 @@ from functools import cached_property
 
 import numpy as np
 
-from flexilc.jit import njit_cached
 from flexilc.run.outcome import Outcome
 
 SIGNALS = ("e_q", "e_dq", "e_ddq")
@@ -16,27 +15,6 @@ SIGNALS = ("e_q", "e_dq", "e_ddq")
 SATURATION_TOL = 1e-6
 #: The per-trial arrays of a :class:`History`, trial first.
 TRIAL_ARRAYS = ("x", "ddq", "u", "v", "errors")
-
-
-@njit_cached()
-def _over_samples(a, above):  # pragma: no cover - compiled
-    """Per row b and joint j of ``a`` (B, N, n), over the N samples: max |a| (NaN if any sample is), the sum
-    of a² added sample after sample, and the number of samples with |a| > ``above[j]``; each (B, n)."""
-    B, N, n = a.shape
-    peak, squares, beyond = np.empty((B, n)), np.zeros((B, n)), np.zeros((B, n))
-    for b in range(B):
-        for j in range(n):
-            peak[b, j] = abs(a[b, 0, j])
-        for k in range(N):
-            for j in range(n):
-                x = a[b, k, j]
-                m = abs(x)
-                if m > peak[b, j] or np.isnan(m):
-                    peak[b, j] = m
-                squares[b, j] += x * x
-                if m > above[j]:
-                    beyond[b, j] += 1.0
-    return peak, squares, beyond
 
 
 @dataclass
@@ -145,14 +123,18 @@ class History:
     @cached_property
     def _error_pass(self) -> tuple[np.ndarray, np.ndarray]:
         """max_t |e| and Σ_t e² per trial, error signal and joint, each (K, 3, n), from one compiled pass."""
+        from flexilc.run.sample_stats import over_samples  # numba, loaded when a trial's figures are first asked for
+
         K, _, N, n = self.errors.shape
-        peak, squares, _ = _over_samples(np.ascontiguousarray(self.errors).reshape(3 * K, N, n), np.full(n, np.inf))
+        peak, squares, _ = over_samples(np.ascontiguousarray(self.errors).reshape(3 * K, N, n), np.full(n, np.inf))
         return peak.reshape(K, 3, n), squares.reshape(K, 3, n)
 
     @cached_property
     def _torque_pass(self) -> tuple[np.ndarray, np.ndarray]:
         """Peak commanded |u| and the number of samples beyond u_max (+ :data:`SATURATION_TOL`), each (K, n)."""
-        peak, _, beyond = _over_samples(np.ascontiguousarray(self.u), self.limits + SATURATION_TOL)
+        from flexilc.run.sample_stats import over_samples
+
+        peak, _, beyond = over_samples(np.ascontiguousarray(self.u), self.limits + SATURATION_TOL)
         return peak, beyond
 
     @cached_property
@@ -166,8 +148,9 @@ class History:
         """RMS over the trial per trial, error signal and joint, shape (K, 3, n); computed once.
 
         The sum over the samples is NumPy's ``np.mean(errors ** 2, axis=2)`` to the last bit: NumPy adds an
-        axis that is not the innermost one sample after sample, as :func:`_over_samples` does; with one joint
-        the samples are the innermost axis, which NumPy sums pairwise, so that case is left to NumPy."""
+        axis that is not the innermost one sample after sample, as :func:`~flexilc.run.sample_stats.over_samples`
+        does; with one joint the samples are the innermost axis, which NumPy sums pairwise, so that case is left
+        to NumPy."""
         if self.n_joints < 2 or not self.errors.flags.c_contiguous:
             return np.sqrt(np.mean(self.errors ** 2, axis=2))
         return np.sqrt(self._error_pass[1] / self.errors.shape[2])

@@ -63,3 +63,13 @@ def test_a_blank_history_has_room_for_its_trials_and_the_empty_one_for_none():
     assert (h.x.shape, h.ddq.shape, h.u.shape, h.v.shape, h.errors.shape) == (
         (4, 5, 8), (4, 5, 2), (4, 5, 2), (4, 5, 2), (4, 3, 5, 2))
     assert all(h.x[k].flags.c_contiguous for k in range(4)) and History.empty(h.t, h.reference).n_trials == 0
+
+
+def test_reading_histories_does_not_load_numba_until_a_trials_figures_are_computed():
+    """flexilc collect and view import History to read saved runs; the compiled pass loads numba on first use."""
+    import subprocess
+    import sys
+    code = ("import sys, numpy as np; from flexilc.run.history import History; before = 'numba' in sys.modules; "
+            "h = History.empty(np.arange(3.0), np.zeros((3, 3, 2))); h.max_abs_all; print(before, 'numba' in sys.modules)")
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split() == [
+        "False", "True"]
