@@ -12,7 +12,8 @@ so ``table_ratio`` is what a sampled reference costs against the closed-form one
 of :data:`RUN_COST` simulated alone, the same run in memory (``Experiment.run``) and as ``flexilc run``
 writes it (``Experiment.run_to``, summary only), and 128 experiments that differ only in ``seed`` built
 from one composition (the sweeper's :class:`~hydra_plugins.flexilc_sweeper.flexilc_sweeper.JobConfigs`,
-as a sweep's jobs are) with one :class:`~flexilc.config.build.BuildCache`.
+as a sweep's jobs are) with one :class:`~flexilc.config.build.BuildCache`. :func:`startup` times a
+whole ``flexilc run trials=1 output.rerun=false`` process against the imports every run needs.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import ctypes
 import dataclasses
 import shutil
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -36,6 +38,10 @@ C_SOURCE = Path(__file__).parents[1] / "sim" / "kernel_c.c"
 RUN_COST = ("learner=pd_q_first", "scenario=disturbance")
 #: How many experiments (seeds 0, 1, …) :func:`run_cost` builds from one composed config.
 SEEDS = 128
+#: The command :func:`startup` times, as ``flexilc`` would run it (the issue's start-up figure).
+STARTUP_RUN = ("run", "trials=1", "output.rerun=false", "--quiet")
+#: The libraries every run imports (the compiled kernels, Hydra's composition, the Parquet writer): the floor of :func:`startup`.
+STARTUP_IMPORTS = "import numba, hydra, pyarrow.parquet"
 
 
 def _compile_c(workdir: Path):
@@ -192,3 +198,22 @@ def run_cost(overrides: list[str] | tuple = (), repeats: int = 7) -> dict:
             "run_kernel_ratio": round(run_ms / kernel_ms, 3), "run_to_kernel_ratio": round(run_to_ms / kernel_ms, 3),
             "compose_ms": round(compose_ms, 1), "build_128_seeds_s": round(float(np.median(builds)), 3),
             "build_uncached_ms": _median_ms(uncached)}
+
+
+def startup(repeats: int = 3) -> dict:
+    """Wall time of a fresh ``flexilc`` process running :data:`STARTUP_RUN` (``startup_run_s``) and of a Python
+    process that only imports :data:`STARTUP_IMPORTS` (``startup_imports_s``), s: medians of ``repeats``,
+    alternately, after one untimed round (warm file and numba caches). Each run writes into a directory of
+    its own, removed afterwards."""
+    entry = "import sys; from flexilc.cli.app import main; sys.argv[0] = 'flexilc'; main()"
+    times: dict[str, list[float]] = {"run": [], "imports": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(repeats + 1):
+            for name, args in (("run", ["-c", entry, *STARTUP_RUN, f"hydra.run.dir={tmp}/{i}"]),
+                               ("imports", ["-c", STARTUP_IMPORTS])):
+                t0 = time.perf_counter()
+                subprocess.run([sys.executable, *args], check=True, capture_output=True)
+                if i:
+                    times[name].append(time.perf_counter() - t0)
+    return {"startup_run_s": round(float(np.median(times["run"])), 3),
+            "startup_imports_s": round(float(np.median(times["imports"])), 3)}

@@ -57,15 +57,15 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     The median ms per default trial (`trial_ms`), next to a C twin, and the trial time of the
     n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`) and of the UR5 preset
     (`urdf_ur5_trial_ms`, with the urdf extra); what a 30-trial run costs against its kernel
-    (`run_kernel_ratio`, `run_to_kernel_ratio`) and 128 builds that differ in the seed
-    (`build_128_seeds_s`). With --sweep: a sweep's wall
+    (`run_kernel_ratio`, `run_to_kernel_ratio`), 128 builds that differ in the seed
+    (`build_128_seeds_s`) and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
     time with the basic and the joblib launcher, per job, and the kernel compile cost."""
     if sweep:
         from flexilc.apps.bench_sweep import sweep_bench
         print(json.dumps(sweep_bench(seeds)))
         return
     from flexilc.apps.bench import bench as run_bench
-    from flexilc.apps.bench import run_cost, trial_ms
+    from flexilc.apps.bench import run_cost, startup, trial_ms
     from flexilc.experiment.experiment import Experiment
     try:
         setup = Experiment.from_overrides("learner=first_order", *(overrides or []))
@@ -86,6 +86,7 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:  # an override pd_q_first/disturbance cannot take
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
+    result.update(startup(max(1, repeats // 17)))
     print(json.dumps(result))
 
 

@@ -1,6 +1,7 @@
 """flexilc.apps.bench: the table reference timed beside the closed-form one is the same move."""
 
 import numpy as np
+import pytest
 
 from flexilc.apps.bench import bench, table_loop
 from flexilc.reference.piecewise import PiecewisePolynomial
@@ -32,3 +33,13 @@ def test_the_run_cost_sets_the_runs_against_their_kernel_and_times_128_cached_bu
     assert 0.3 * 30 * single < kernel < 3 * 30 * single, (kernel, single)
     assert run > 0.8 * kernel and run_to > 0.8 * kernel
     assert 0 < cost["build_128_seeds_s"] < 0.5 * SEEDS * cost["build_uncached_ms"] / 1e3 and cost["compose_ms"] > 0
+
+
+@pytest.mark.slow
+def test_the_startup_figure_is_a_whole_run_process_next_to_the_imports_it_cannot_do_without():
+    """A `flexilc run trials=1` process imports numba, Hydra and pyarrow and then composes, builds and runs: it takes
+    longer than a process that only imports them."""
+    from flexilc.apps.bench import startup
+    times = startup(repeats=1)
+    assert set(times) == {"startup_run_s", "startup_imports_s"}
+    assert 0 < times["startup_imports_s"] < times["startup_run_s"], times
