@@ -17,13 +17,31 @@ from flexilc.errors import ConfigError, DivergenceError, Interrupted
 from flexilc.experiment.record import RUN_FILE, RunRecord
 from flexilc.run.outcome import DIVERGED, INTERRUPTED, Outcome
 
+_SWEEP_CACHE: dict = {}  # {sweep directory: BuildCache}, the sweep this process runs jobs of now
 
-def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Outcome, dict]:
+
+def sweep_cache(sweep_dir: str | None):
+    """The :class:`~flexilc.config.build.BuildCache` of the sweep in ``sweep_dir`` (None: a single run, no
+    cache): the jobs of one sweep that a process runs (the basic launcher's, or a flexilc launcher worker's)
+    build their plant, loops and checks once per distinct plant, feedback, reference, scenario and sim
+    config; a new sweep starts a new cache, so a file a plant or reference reads is read again."""
+    if sweep_dir is None:
+        return None
+    from flexilc.config.build import BuildCache
+
+    if sweep_dir not in _SWEEP_CACHE:
+        _SWEEP_CACHE.clear()
+        _SWEEP_CACHE[sweep_dir] = BuildCache()
+    return _SWEEP_CACHE[sweep_dir]
+
+
+def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None) -> tuple[Outcome, dict]:
     """Run the experiment of ``cfg``, streaming its outputs into ``out_dir``.
 
-    ``job`` (Hydra's job number and overrides) is kept in run.json. Returns how it ended and the
-    final run.json content. Raises ConfigError for bad values; run.json is written in every case:
-    ``running`` first, then the final status once (:class:`~flexilc.experiment.record.RunRecord`).
+    ``job`` (Hydra's job number and overrides) is kept in run.json; ``cache`` is the sweep's
+    :func:`sweep_cache`. Returns how it ended and the final run.json content. Raises ConfigError for bad
+    values; run.json is written in every case: ``running`` first, then the final status once
+    (:class:`~flexilc.experiment.record.RunRecord`).
     """
     from flexilc.config.build import run_keys  # the numeric core, imported where a job runs
     from flexilc.experiment.experiment import Experiment
@@ -36,7 +54,7 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None) -> tuple[Ou
     record = RunRecord(out_dir, signal=lambda: stop.name or None, **run_keys(cfg), output_dir=str(out_dir), job=job)
     record.start()
     try:
-        exp = Experiment.from_config(cfg)
+        exp = Experiment.from_config(cfg, cache=cache)
         check_sinks(cfg.output)
     except ConfigError as exc:
         record.fail(str(exc))
@@ -137,7 +155,9 @@ class RunTask:
 
         hydra = HydraConfig.get()
         out_dir = Path(hydra.runtime.output_dir)
-        outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)})
+        cache = sweep_cache(str(hydra.sweep.dir) if hydra.mode == RunMode.MULTIRUN else None)
+        outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)},
+                                cache=cache)
         K = info["trials_completed"]
         if outcome.status == DIVERGED:
             raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,

@@ -1,0 +1,31 @@
+"""The job behind `flexilc run`: a sweep's jobs share one build of what does not change between them."""
+
+import pyarrow.parquet as pq
+
+import flexilc.config.build as build
+from tests.helpers.cli import cli_result
+
+
+def test_a_sweep_over_seeds_builds_its_loops_once_and_writes_what_separate_runs_write(capsys, tmp_path, monkeypatch):
+    """Four jobs that differ in seed and learner gains (the basic launcher: its jobs run in this process) build
+    the plant, loops and checks once; a second sweep builds them afresh (its own cache); each job's
+    summary.parquet equals that of the same overrides run alone."""
+    built = []
+    real = build._checked_loops
+    monkeypatch.setattr(build, "_checked_loops", lambda cfg, grid: built.append(1) or real(cfg, grid))
+    common = ["learner=pd_q_first", "scenario=disturbance", "trials=3", "sim.T=1.0", "output.rerun=false",
+              "output.histories=summary"]
+    for sweep in ("a", "b"):
+        done = cli_result(capsys, "run", "-m", *common, "seed=0,1", "learner.B=[[40]],[[30]]",
+                          f"hydra.sweep.dir={tmp_path / sweep}", "hydra.sweep.subdir=${hydra.job.num}")
+        assert done.returncode == 0, done.stderr
+    assert len(built) == 2, f"{len(built)} builds of the loops for two sweeps of four jobs"
+    jobs = sorted((tmp_path / "a").glob("*/summary.parquet"))
+    assert len(jobs) == 4
+    for job in jobs:
+        overrides = (job.parent / ".hydra" / "overrides.yaml").read_text().split("\n")
+        values = [line[2:] for line in overrides if line.startswith("- ")]
+        alone = tmp_path / f"alone_{job.parent.name}"
+        done = cli_result(capsys, "run", *common, *values, f"hydra.run.dir={alone}")
+        assert done.returncode == 0, done.stderr
+        assert pq.read_table(job).equals(pq.read_table(alone / "summary.parquet")), values
