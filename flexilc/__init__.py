@@ -7,13 +7,17 @@ consume those histories.
 """
 
 __version__ = "0.1.0"
-__all__ = ["Experiment"]
+__all__ = ["Batch", "Experiment"]
 
 
 def __getattr__(name: str):
-    """``flexilc.Experiment``, imported on first use so that ``import flexilc`` stays cheap."""
+    """``flexilc.Experiment`` and ``flexilc.Batch``, imported on first use so that ``import flexilc`` stays cheap."""
     if name == "Experiment":
         from flexilc.experiment.experiment import Experiment
 
         return Experiment
+    if name == "Batch":
+        from flexilc.experiment.batch import Batch
+
+        return Batch
     raise AttributeError(f"module 'flexilc' has no attribute {name!r}")

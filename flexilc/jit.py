@@ -16,6 +16,11 @@ of its closed-over values, which differs in every process, so each start recompi
 adds files. :func:`cached_njit` keys the cache by the functions it is built around instead: one index
 file per set of them (``<function>-<their names>.nbi`` beside numba's usual files) and, in the key, the
 stamps of their source files (:func:`source_stamp`), so editing a plant or a reference recompiles.
+
+Every compiled function releases the GIL (:data:`DEFAULTS`, ``nogil=True``; the machine code is the same,
+only the call's wrapper differs): :class:`flexilc.experiment.batch.Batch` runs experiments on threads
+whose kernels then overlap. numba's cache key holds no compile option, so :data:`DEFAULTS` is in the key
+of every entry: an entry compiled with other defaults (holding the GIL) is a miss, not loaded.
 """
 
 from __future__ import annotations
@@ -28,10 +33,21 @@ import sys
 from numba import njit
 from numba.core.caching import FunctionCache, IndexDataCacheFile
 
+#: Options every compiled function of flexilc gets unless it says otherwise; part of every cache key.
+DEFAULTS = {"nogil": True}
+
+
+def _defaults_key() -> str:
+    return hashlib.sha256(repr(sorted(DEFAULTS.items())).encode()).hexdigest()
+
 
 class HealingCache(FunctionCache):
     """numba's cache of one function; an entry that fails to load (index, data or rebuild) is a miss
-    that rewrites the index, with one warning line on stderr naming the function and the file."""
+    that rewrites the index, with one warning line on stderr naming the function and the file. The key
+    is numba's with :data:`DEFAULTS` added."""
+
+    def _index_key(self, sig, codegen):
+        return (*super()._index_key(sig, codegen), _defaults_key())
 
     def _load_overload(self, sig, target_context):
         try:
@@ -48,9 +64,9 @@ class HealingCache(FunctionCache):
 
 
 def njit_cached(**options):
-    """Decorator: ``numba.njit(cache=True, **options)`` with a :class:`HealingCache`."""
+    """Decorator: ``numba.njit(cache=True, **DEFAULTS, **options)`` with a :class:`HealingCache`."""
     def decorate(py_func):
-        dispatcher = njit(**options)(py_func)
+        dispatcher = njit(**{**DEFAULTS, **options})(py_func)
         dispatcher._cache = HealingCache(py_func)
         return dispatcher
     return decorate
@@ -77,14 +93,14 @@ class _BuiltAroundCache(HealingCache):
     def _index_key(self, sig, codegen):
         digest = hashlib.sha256
         return (sig, codegen.magic_tuple(),
-                (digest(self._py_func.__code__.co_code).hexdigest(), digest(self._around).hexdigest()))
+                (digest(self._py_func.__code__.co_code).hexdigest(), digest(self._around).hexdigest()), _defaults_key())
 
 
 def cached_njit(py_func, around, **options):
-    """``njit(py_func, **options)`` for a function a factory made around the numba functions ``around``
+    """``njit(py_func, **DEFAULTS, **options)`` for a function a factory made around the numba functions ``around``
     (a plant's ``accel``, a reference's ``evaluate``, each defined in a module), cached on disk per
     ``around``: their module and name name the index file, the stamps of their source files are in its key."""
     name = "-".join(f"{f.py_func.__module__}.{f.py_func.__qualname__}".replace(".", "_") for f in around)
-    dispatcher = njit(**options)(py_func)
+    dispatcher = njit(**{**DEFAULTS, **options})(py_func)
     dispatcher._cache = _BuiltAroundCache(py_func, name, "|".join(source_stamp(f) for f in around))
     return dispatcher

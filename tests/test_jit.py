@@ -52,3 +52,22 @@ def test_a_damaged_entry_is_recompiled_and_rewritten(tmp_path, damage):
     repaired = index.read_bytes()
     assert call(tmp_path) == ("13.0 1", "")  # loaded, not compiled
     assert index.read_bytes() == repaired
+
+
+def test_an_entry_compiled_with_other_defaults_is_not_loaded(tmp_path):
+    """A cache written before every function released the GIL (flexilc.jit.DEFAULTS = {}) is a miss: the
+    function is compiled again, with nogil, saved beside it and loaded from then on."""
+    (tmp_path / "kern.py").write_text(KERNEL)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(tmp_path)}
+    report = "; print(kern.poly(2.0), sum(kern.poly.stats.cache_hits.values()), kern.poly.targetoptions.get('nogil'))"
+
+    def child(before: str) -> str:
+        res = subprocess.run([sys.executable, "-c", before + "import kern" + report], capture_output=True, text=True,
+                             timeout=120, env=env)
+        assert res.returncode == 0 and res.stderr == "", res.stderr
+        return res.stdout.strip()
+    old = "import flexilc.jit; flexilc.jit.DEFAULTS.clear(); "
+    assert child(old) == "13.0 0 None"
+    assert child(old) == "13.0 1 None"  # its own entry loads
+    assert child("") == "13.0 0 True"   # not the entry compiled holding the GIL
+    assert child("") == "13.0 1 True"
