@@ -22,15 +22,16 @@ def test_bench_reports_the_table_trial_time_and_its_ratio(default_setup):
 
 def test_the_run_cost_sets_the_runs_against_their_kernel_and_times_128_cached_builds(default_setup):
     """The ratios are the printed times' quotients; the kernel's 30 trials cost about 30 of bench's single trials
-    (the same two-link kernel and grid); a run and a job include its kernel calls; 128 builds with one cache
-    take far less than 128 builds without it."""
+    (the same two-link kernel and grid; wide bounds, as the two are timed at different moments of a loaded
+    machine, which still tell 30 trials from one or from 300); a run and a job include its kernel calls; 128
+    builds with one cache take far less than 128 builds without it."""
     from flexilc.apps.bench import SEEDS, run_cost, trial_ms
     cost = run_cost(repeats=3)
     kernel, run, run_to = cost["kernel_30_trials_ms"], cost["run_30_trials_ms"], cost["run_to_30_trials_ms"]
     assert cost["trials"] == 30 and cost["run_cost_config"] == "learner=pd_q_first scenario=disturbance"
     assert cost["run_kernel_ratio"] == round(run / kernel, 3) and cost["run_to_kernel_ratio"] == round(run_to / kernel, 3)
     single = trial_ms(default_setup.nominal, repeats=5)
-    assert 0.3 * 30 * single < kernel < 3 * 30 * single, (kernel, single)
+    assert 0.25 * 30 * single < kernel < 4 * 30 * single, (kernel, single)
     assert run > 0.8 * kernel and run_to > 0.8 * kernel
     assert 0 < cost["build_128_seeds_s"] < 0.5 * SEEDS * cost["build_uncached_ms"] / 1e3 and cost["compose_ms"] > 0
 
