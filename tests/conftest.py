@@ -6,6 +6,13 @@ import pytest
 from flexilc.experiment.experiment import Experiment
 
 
+def pytest_collection_modifyitems(items):
+    """Long work first, so that no worker is left alone with it at the end: the xdist groups (one worker
+    compiles their kernel and runs them, tests/helpers/groups.py), then the end-to-end tests (child processes,
+    sweeps, the browser), then the rest, each in collection order. pytest-xdist hands the tests out in this order."""
+    items.sort(key=lambda item: 0 if item.get_closest_marker("xdist_group") else 1 if item.get_closest_marker("e2e") else 2)
+
+
 @pytest.fixture(scope="session")
 def default_setup():
     """The default run, built through the real config files."""

@@ -3,10 +3,12 @@
 import pytest
 
 from flexilc import Experiment
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 TRIALS = 4
 
 
+@PAPER_ARM_JACOBIANS
 @pytest.mark.parametrize("learner", ["pd_q_first", "pd_q_third"])
 def test_every_step_is_reported_once_in_order(learner):
     calls = []

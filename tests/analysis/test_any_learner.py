@@ -4,8 +4,10 @@ it is the worst ratio, and every step is reported."""
 import numpy as np
 
 from flexilc import Experiment
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 
+@PAPER_ARM_JACOBIANS
 def test_norm_optimal_bound_is_the_worst_ratio_over_the_trials_it_names():
     exp = Experiment.from_overrides("learner=norm_optimal", "sim.T=0.4")
     calls = []

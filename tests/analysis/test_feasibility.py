@@ -14,6 +14,7 @@ from flexilc.sim import ClosedLoop, TimeGrid
 from flexilc.sim.feedback import LinearFeedback
 from tests.helpers.cli import cli_result
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 
 def test_one_joint_arm_needs_the_analytic_torque():
@@ -78,6 +79,7 @@ def test_the_torque_found_drives_the_open_loop_arm_along_the_reference():
     assert res.ok and np.abs(res.x[:, :2] - q).max() < 1e-5  # 1.0e-6 rad measured; 2.7e-3 rad with u held from the step start
 
 
+@PAPER_ARM_JACOBIANS
 def test_twice_the_paper_speed_under_30_Nm_is_reported_by_analyze_and_at_the_start_of_run(capsys, tmp_path):
     """Must-show 5: reference.omega=2.52 reference.t_end=1.25 plant.u_max=[30]: one warning line naming the joints,
     the time and the torque needed, in run (which goes on, exit 0) and analyze; the report in run.json, analysis.json."""

@@ -6,6 +6,7 @@ import pytest
 from flexilc.analysis.lifted import LiftedModel, OneTrialMaps, lifted_model
 from flexilc.learners.higher_order import shift_lead
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 
 def finite_difference_H(loop, learner, x0, v, h=1e-2):
@@ -26,6 +27,7 @@ def finite_difference_H(loop, learner, x0, v, h=1e-2):
     return LiftedModel(G_q=G, H=H, n=n)
 
 
+@PAPER_ARM_JACOBIANS
 @pytest.mark.parametrize("learner", ["third_order", "pd_q_first"])
 def test_ltv_channel_equals_finite_differences(learner):
     s = setup_for(f"learner={learner}", "sim.T=0.25", "learner.lead=20")

@@ -12,6 +12,7 @@ from flexilc.plots.analysis import robustness_figure
 from flexilc.run.driver import run_trials
 from flexilc.run.scenario import Scenario
 from tests.helpers.cli import cli
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 SHORT = "sim.T=0.5"
 K = 5  # predicted (and simulated) trials
@@ -43,10 +44,12 @@ def assert_nominal_point_is_the_nominal_verdict(result):
     assert point["ratio_per_trial"] == pytest.approx((norms[-1] / norms[0]) ** (1 / (K - 1)), rel=1e-12)
 
 
+@PAPER_ARM_JACOBIANS
 def test_factor_one_reproduces_the_nominal_verdict_exactly(norm_optimal):
     assert_nominal_point_is_the_nominal_verdict(norm_optimal)
 
 
+@PAPER_ARM_JACOBIANS
 def test_factor_one_reproduces_an_eq7_verdict_exactly_q_filter_reused():
     """pd_q_first: ρ by Arnoldi and ‖M_1‖₂ on the non-causal map, with the map's one Q-filter matrix."""
     exp = Experiment.from_overrides("learner=pd_q_first", SHORT)
@@ -61,6 +64,7 @@ def test_factor_one_reproduces_an_eq7_verdict_exactly_q_filter_reused():
     assert result.robustness["points"][1]["monotonic_bound"] != result.monotonic_bound["value"]  # another plant
 
 
+@PAPER_ARM_JACOBIANS
 def test_a_verdict_change_along_J_agrees_with_the_nonlinear_simulation(norm_optimal):
     """A rotor 4× lighter than the model: the learner's steps overshoot, the map and the simulation diverge."""
     points = {p["factors"].get("J", 1.0): p for p in norm_optimal.robustness["points"]}
@@ -73,6 +77,7 @@ def test_a_verdict_change_along_J_agrees_with_the_nonlinear_simulation(norm_opti
     assert norm_optimal.robustness["summary"].startswith("norm_optimal converges monotonically for J in [×0.6, ×1] ")
 
 
+@PAPER_ARM_JACOBIANS
 def test_the_paper_law_has_rho_one_at_every_plant():
     """first_order on the acceleration channel: H_jj = 0 for every plant (no direct feedthrough), so ρ = 1 exactly."""
     exp = Experiment.from_overrides("learner=first_order", SHORT)
@@ -83,6 +88,7 @@ def test_the_paper_law_has_rho_one_at_every_plant():
     assert out["ranges"] == {"K": [0.5, 2.0], "J": [0.5, 2.0], "m": [0.5, 2.0]}
 
 
+@PAPER_ARM_JACOBIANS
 def test_a_plant_the_simulation_cannot_step_is_a_divergent_point_that_says_why():
     """Rotors 1000× lighter: modes beyond RK4's reach at sim.dt = 1 ms, so trial 1 itself diverges."""
     exp = Experiment.from_overrides("learner=pd_q_first", SHORT)
@@ -117,6 +123,7 @@ class KeepOutput:
         return captured
 
 
+@PAPER_ARM_JACOBIANS
 def test_analyze_writes_the_map_its_figure_and_its_line(capsys, tmp_path):
     kept = KeepOutput(capsys)
     code, err = cli(kept, "analyze", "learner=gradient", SHORT, "trials=3", "analyze.robustness.enabled=true",

@@ -5,11 +5,13 @@ import json
 import pytest
 
 from tests.helpers.cli import cli_result
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 
 @pytest.mark.parametrize("learner,verdict,scenario,progress", [
     ("first_order", "does not converge", "nominal", "auto"),
     ("pd_q_first", "converges", "disturbance", "always")])
+@PAPER_ARM_JACOBIANS
 def test_analyze_writes_analysis_json_with_a_verdict(capsys, tmp_path, learner, verdict, scenario, progress):
     out = tmp_path / learner
     res = cli_result(capsys, "analyze", f"learner={learner}", f"scenario={scenario}", "sim.T=0.6", "trials=8",

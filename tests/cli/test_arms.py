@@ -9,6 +9,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from tests.helpers.cli import cli_result
+from tests.helpers.groups import CHAIN_JACOBIANS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -45,6 +46,7 @@ def test_urdf_ur5_preset_learns(capsys, tmp_path):
     assert len(first) == 6 and np.all(third <= 0.5 * first), (first, third)
 
 
+@CHAIN_JACOBIANS
 def test_analyze_linearises_all_three_links(capsys, tmp_path):
     res = cli_result(capsys, "analyze", "experiment=planar_chain3", "trials=3", f"hydra.run.dir={tmp_path}")
     assert res.returncode == 0, res.stderr

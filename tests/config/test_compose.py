@@ -4,6 +4,7 @@ import pytest
 
 from flexilc.cli.hydra_entry import one_line
 from flexilc.config.compose import CONFIG_DIR, compose_config
+from flexilc.experiment.experiment import Experiment
 from tests.helpers.experiments import setup_for
 from tests.helpers.motion import septic_table
 
@@ -28,7 +29,7 @@ def test_every_experiment_preset_builds():
     assert presets, "experiments/ is reachable as the experiment group"
     for path in presets:
         cfg = compose_config([f"experiment={path.stem}"])
-        setup_for(f"experiment={path.stem}")
+        Experiment.from_config(cfg)  # what setup_for(f"experiment={path.stem}") builds, without composing again
         assert cfg.learner.name and cfg.scenario.name
 
 

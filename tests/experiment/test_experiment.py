@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from tests.helpers.cli import cli_result
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 
@@ -19,6 +20,7 @@ def readme_python_example() -> str:
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
+@PAPER_ARM_JACOBIANS
 def test_readme_python_example_equals_the_cli(capsys, tmp_path, monkeypatch):
     code = readme_python_example()
     overrides = re.search(r"Experiment\.from_overrides\((.*?)\)", code, re.S).group(1)

@@ -11,6 +11,7 @@ from flexilc.run.driver import run_trials
 from flexilc.sim.feedback import link_pd, motor_pd
 from flexilc.sim.ltv import TrialModel
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 from tests.helpers.lti import dense_G
 
 N, NX, N_IN = 30, 4, 2
@@ -97,6 +98,7 @@ def test_feedback_map_is_the_kernel_laws_state_gain(rng, law):
     np.testing.assert_allclose(law.torque(x + dx, qd, dqd, v) - law.torque(x, qd, dqd, v), F @ dx, atol=1e-12)
 
 
+@PAPER_ARM_JACOBIANS
 def test_the_constrained_learner_keeps_the_commanded_torque_within_the_limits():
     limited = setup_for("learner=norm_optimal", "plant.u_max=[20,20]", "sim.T=1.0")
     free = setup_for("learner=norm_optimal", "sim.T=1.0")

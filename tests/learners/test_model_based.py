@@ -7,6 +7,7 @@ from flexilc.errors import ConfigError
 from flexilc.learners import GradientILC, NormOptimalILC
 from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 from tests.helpers.lti import dense_G, lti_model
 
 
@@ -48,6 +49,7 @@ def test_gradient_step_is_beta_times_G_transpose_W_e(rng, nominal):
     assert err(s_star) <= min(err(0.99 * s_star), err(1.01 * s_star))
 
 
+@PAPER_ARM_JACOBIANS
 def test_norm_optimal_learns_the_nonlinear_arm_in_a_few_trials():
     s = setup_for("learner=norm_optimal")
     h = run_trials(s.loop, s.learner, s.scenario, 5, 0)
@@ -55,6 +57,7 @@ def test_norm_optimal_learns_the_nonlinear_arm_in_a_few_trials():
     assert np.all(h.max_abs("e_q")[0] > 0.2)  # trial 1 runs with v = 0
 
 
+@PAPER_ARM_JACOBIANS
 def test_gradient_lowers_the_error_norm_in_every_trial():
     for scenario in ("nominal", "initial_error"):
         s = setup_for("learner=gradient", f"scenario={scenario}")
@@ -73,6 +76,7 @@ def test_bad_model_based_settings_name_the_key(override, named):
         setup_for("learner=norm_optimal", override)
 
 
+@PAPER_ARM_JACOBIANS
 def test_linearize_once_reuses_one_model_and_still_learns(monkeypatch):
     import flexilc.learners.model_based as mb
 

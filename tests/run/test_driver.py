@@ -5,6 +5,7 @@ import numpy as np
 from flexilc.learners import NormOptimalILC
 from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
 
 def test_first_trial_runs_with_zero_input_and_learning_follows_eq7():
@@ -90,6 +91,7 @@ def test_constraints_off_leaves_v_to_the_law_and_the_drive():
     np.testing.assert_array_equal(h.v[2], h.v[1] + 0.5 * h.errors[1, 2])
 
 
+@PAPER_ARM_JACOBIANS
 def test_an_unsolved_constrained_update_falls_back_to_the_clip_and_says_so(tmp_path, monkeypatch, capsys):
     import json
 

@@ -6,6 +6,7 @@ import numpy as np
 
 from flexilc.sim.ltv import linearize_trial
 from tests.helpers.experiments import setup_for
+from tests.helpers.groups import PAPER_ARM_JACOBIANS
 from tests.helpers.lti import dense_G, lti_model
 
 
@@ -18,6 +19,7 @@ def test_forward_and_adjoint_passes_are_G_and_its_transpose(rng):
     assert np.all(G[:2] == 0) and np.allclose(np.triu(G, 1), 0)  # strictly causal (no feedthrough)
 
 
+@PAPER_ARM_JACOBIANS
 def test_linearisation_predicts_the_simulated_change():
     loop = setup_for().nominal
     N = loop.grid.n_samples
@@ -29,6 +31,7 @@ def test_linearisation_predicts_the_simulated_change():
     assert np.abs(actual - predicted).max() < 1e-3 * np.abs(actual).max()
 
 
+@PAPER_ARM_JACOBIANS
 def test_a_torque_held_at_its_limit_does_not_respond_to_the_input():
     """Through the drive's clip: Γ_j = 0 on the steps where the commanded torque is beyond 2 u_max at both
     ends (every RK4 stage saturated, by more than the difference increment), and ∂x/∂v ≠ 0 where it is within."""
