@@ -68,11 +68,9 @@ def load_spec(name: str) -> TuneConfig:
     return spec
 
 
-def shipped(spec: TuneConfig) -> dict:
-    """The tuned keys' values in the shipped configuration (``spec.run`` alone), clipped to their ranges."""
-    from flexilc.config.compose import compose_config
-
-    cfg = compose_config(list(spec.run))
+def shipped(spec: TuneConfig, cfg) -> dict:
+    """The tuned keys' values in the shipped configuration ``cfg`` (composed from ``spec.run`` alone), clipped
+    to their ranges."""
     out = {}
     for key, r in spec.params.items():
         value = float(np.clip(OmegaConf.select(cfg, key), r.low, r.high))
@@ -105,8 +103,13 @@ class Scorer:
         from hydra_plugins.flexilc_sweeper.flexilc_sweeper import JobConfigs
 
         self.spec, self.workers = spec, workers
-        self._jobs = JobConfigs(compose_config([*spec.run, f"trials={spec.trial}"]))
+        self._jobs = JobConfigs(compose_config(list(spec.run)))
         self._cache, self._parser = BuildCache(), OverridesParser.create()
+
+    def config(self, overrides: list[str]):
+        """The config of ``spec.run`` with the plain value ``overrides`` applied, as composing them would make
+        it; the scorer's working copy, which the next call changes."""
+        return self._jobs.job(self._parser.parse_overrides(list(overrides)))
 
     def experiments(self, overrides: list[str]) -> list:
         """The runs of the parameter set ``overrides``, one per seed; ConfigError if the build refuses them."""
@@ -114,9 +117,8 @@ class Scorer:
 
         out = []
         for seed in self.spec.seeds:
-            cfg = self._jobs.job(self._parser.parse_overrides([*overrides, f"seed={seed}"]))
-            # the config is this scorer's working copy, changed by the next set: the run needs none
-            out.append(replace(Experiment.from_config(cfg, self._cache), config=None))
+            cfg = self.config([*overrides, f"trials={self.spec.trial}", f"seed={seed}"])
+            out.append(replace(Experiment.from_config(cfg, self._cache), config=None))  # the run needs no config
         return out
 
     def scores(self, sets: list[list[str]]) -> list:
@@ -220,10 +222,10 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
     sampler = optuna.samplers.TPESampler(seed=spec.sampler_seed, n_startup_trials=STARTUP_TRIALS)
     study = optuna.create_study(study_name=name, storage=storage if journal is None else JournalStorage(journal),
                                 direction="minimize", load_if_exists=True, sampler=sampler)
-    if not study.trials:  # the shipped values first, so the best is never worse than what ships
-        study.enqueue_trial(shipped(spec))
-    left = new_runs = max(0, budget - len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))))
     scorer, pending = Scorer(spec, workers), []
+    if not study.trials:  # the shipped values first, so the best is never worse than what ships
+        study.enqueue_trial(shipped(spec, scorer.config([])))
+    left = new_runs = max(0, budget - len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))))
     try:
         while left:
             # the trials whose parameters wait on no result: TPE's start-up ones (and the enqueued), else one
@@ -258,7 +260,8 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
         raise ConfigError(f"no run of study {name!r} finished: every parameter set was refused (see conf/tune/{name}.yaml)")
     best = study.best_trial
     baseline, _ = scorer.score([])
-    path = write_preset(spec, best.user_attrs["overrides"], best.value, baseline, len(done), storage,
+    overrides = best.user_attrs["overrides"]
+    path = write_preset(spec, scorer.config(overrides), overrides, best.value, baseline, len(done), storage,
                         Path(preset_dir) if preset_dir else PRESET_DIR)
     return TuneResult(best_value=best.value, best_overrides=best.user_attrs["overrides"], runs=len(done),
                       new_runs=new_runs,
@@ -266,13 +269,11 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
                       baseline=baseline, preset=path, storage=storage)
 
 
-def write_preset(spec: TuneConfig, overrides: list[str], value: float, baseline: float, runs: int, storage: str,
+def write_preset(spec: TuneConfig, cfg, overrides: list[str], value: float, baseline: float, runs: int, storage: str,
                  out_dir: Path) -> Path:
     """``<out_dir>/<spec.preset>.yaml``: the run's config groups as defaults, every other run override and
-    tuned value in full (a tuned list entry writes its whole list), the learner renamed ``<name>_tuned``."""
-    from flexilc.config.compose import compose_config
-
-    cfg = compose_config([*spec.run, *overrides])
+    tuned value in full (a tuned list entry writes its whole list), the learner renamed ``<name>_tuned``;
+    ``cfg`` is the config of ``spec.run`` and ``overrides``."""
     run = {key.lstrip("+"): value for key, value in (o.split("=", 1) for o in spec.run)}
     groups = {key: value for key, value in run.items() if (Path(CONFIG_DIR) / key).is_dir()}
     values = OmegaConf.create()

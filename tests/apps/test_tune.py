@@ -9,7 +9,8 @@ from omegaconf import OmegaConf
 from optuna.storages import JournalStorage
 from optuna.storages.journal import JournalFileBackend
 
-from flexilc.apps.tune import STARTUP_TRIALS, Scorer, load_spec, shipped, suggest, tune
+from flexilc.apps.tune import STARTUP_TRIALS, Scorer, load_spec, shipped, suggest, tune, write_preset
+from flexilc.config.compose import compose_config
 from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
 from tests.helpers.cli import cli_result
@@ -30,6 +31,10 @@ def test_a_study_resumes_and_its_preset_reproduces_the_best_run(capsys, tmp_path
 
     preset = OmegaConf.load(again.preset)
     assert preset.learner.name == "pd_q_first_tuned"
+    spec, best = load_spec(NAME), again.best_overrides  # the preset as written from the best overrides composed afresh
+    fresh = write_preset(spec, compose_config([*spec.run, *best]), best, again.best_value, again.baseline, again.runs,
+                         storage, tmp_path / "fresh")
+    assert fresh.read_text() == again.preset.read_text()
     mine = again.preset.rename(presets / "tuned_in_this_test.yaml")  # experiments/ ships one of the same name
     res = cli_result(capsys, "run", f"hydra.searchpath=[file://{tmp_path / 'search'}]", f"experiment={mine.stem}",
                      "trials=10", "output.rerun=false", f"hydra.run.dir={tmp_path / 'run'}")
@@ -65,7 +70,7 @@ def test_the_batched_study_is_the_one_by_one_study(tmp_path, monkeypatch):
         sampler = optuna.samplers.TPESampler(seed=spec.sampler_seed)
         reference = optuna.create_study(study_name=NAME, storage=storage, load_if_exists=True, sampler=sampler)
         if not reference.trials:
-            reference.enqueue_trial(shipped(spec))
+            reference.enqueue_trial(shipped(spec, compose_config(list(spec.run))))
         reference.optimize(lambda trial: one_by_one(trial, spec), n_trials=budget)
     saved = optuna.load_study(study_name=NAME, storage=JournalStorage(JournalFileBackend(f"outputs/tune/{NAME}.log")))
     assert [(t.number, t.params, t.value) for t in saved.trials] == [(t.number, t.params, t.value) for t in reference.trials]
