@@ -23,19 +23,21 @@ def machine_memory() -> int:
 
 
 def budget_bytes(budget_gb: float | None) -> int:
-    """The budget: ``budget_gb`` GiB, or half the machine's memory when None."""
+    """The budget: ``budget_gb`` GiB but at most the machine's memory (a budget beyond it would let an
+    allocation the machine cannot hold through, to end in swapping or a MemoryError), or half the
+    machine's memory when None."""
     if budget_gb is None:
         return machine_memory() // 2
     if not budget_gb > 0:
         raise ConfigError(f"sim.memory_budget_gb must be > 0 GiB (or null for half the machine), got {budget_gb}")
-    return int(budget_gb * GIB)
+    return min(int(budget_gb * GIB), machine_memory())
 
 
 def check_memory(estimate: float, budget: int, what: str, change: str) -> None:
     """Refuse, with one line stating the estimate and what to change, an estimate above the budget."""
     if estimate > budget:
         raise ConfigError(f"{what} would need about {estimate / GIB:.3g} GiB of memory, above the budget of "
-                          f"{budget / GIB:.3g} GiB (sim.memory_budget_gb); {change}")
+                          f"{budget / GIB:.3g} GiB (sim.memory_budget_gb, at most this machine's memory); {change}")
 
 
 def run_estimate(trials: int, samples: int, joints: int) -> float:

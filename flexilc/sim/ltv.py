@@ -121,7 +121,7 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
     """The Jacobian kernels on ``stages``, compiled by ``cached``."""
     _closed_loop, _rk4_stages_2_to_4 = stages.closed_loop, stages.rk4_stages_2_to_4
 
-    @njit(inline="always", error_model="numpy")
+    @njit(error_model="numpy")  # a call, not inlined at its four sites: a quarter of the compile time, the same numbers
     def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd):
         """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
         _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ua, ddq, ddth, qd, dqd, ddqd)
