@@ -3,10 +3,17 @@
 :func:`batch_cost` times :data:`SEEDS` runs of :data:`flexilc.apps.bench.RUN_COST` (seeds 0, 1, …) one after
 another in this process and as one :class:`~flexilc.Batch`, alternately (so machine noise hits both alike),
 and checks that the two give the same histories bit for bit.
+
+Both timings start from the same memory: the memory the previous one freed is first handed back to the
+system (glibc's ``malloc_trim``, :func:`release_memory`), so each faults its 1.9 GB of histories in (about
+a second of the 128 runs on a 2-core VM). Without it the second of the two reuses what the first freed,
+and the comparison measures the allocator (each order showed 140 000 page faults against none).
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import hashlib
 import time
 
@@ -30,10 +37,19 @@ def digest(history) -> str:
     return h.hexdigest()
 
 
+def release_memory() -> None:
+    """Hand the memory the allocator holds free back to the system (glibc's ``malloc_trim(0)``; nothing elsewhere)."""
+    name = ctypes.util.find_library("c")
+    libc = ctypes.CDLL(name) if name else None
+    if libc is not None and hasattr(libc, "malloc_trim"):
+        libc.malloc_trim(0)
+
+
 def batch_cost(overrides: list[str] | tuple = (), seeds: int = SEEDS, repeats: int = 3, workers: int | None = None) -> dict:
     """Medians over ``repeats`` rounds, each timing in turn:
 
-    - ``one_by_one_s``: the ``seeds`` runs, ``Experiment.run()`` one after another;
+    - ``one_by_one_s``: the ``seeds`` runs, ``Experiment.run()`` one after another, their histories kept (as
+      the batch keeps them);
     - ``batch_s``: the same experiments as one ``Batch(workers=workers).run()`` (threads, one per core), and
       ``batch_ratio`` = batch / one by one (median of the rounds' ratios);
     - ``batch_trial_ms``: the batch's wall time per trial (seeds × trials), against ``trial_ms``, one trial
@@ -51,14 +67,13 @@ def batch_cost(overrides: list[str] | tuple = (), seeds: int = SEEDS, repeats: i
     Batch(exps[:2 * batch.workers], batch.workers).run()  # compiled (or loaded) before the timing
     alone, together, kernel, ratios, equal = [], [], [], [], True
     for _ in range(repeats):
-        seconds, digests = 0.0, []
-        for exp in exps:
-            t0 = time.perf_counter()
-            history = exp.run()
-            seconds += time.perf_counter() - t0
-            digests.append(digest(history))
-            del history
-        alone.append(seconds)
+        release_memory()
+        t0 = time.perf_counter()
+        histories = [exp.run() for exp in exps]  # kept, as the batch keeps them
+        alone.append(time.perf_counter() - t0)
+        digests = [digest(h) for h in histories]
+        del histories
+        release_memory()
         t0 = time.perf_counter()
         histories = batch.run()
         together.append(time.perf_counter() - t0)

@@ -51,6 +51,7 @@ def analyze(ctx: typer.Context) -> None:
 def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."),
           sweep: bool = typer.Option(False, "--sweep", help="Time a 4 x SEEDS-job sweep instead (basic, then joblib)."),
           seeds: int = typer.Option(32, min=1, help="Seeds per learner of --sweep (128 jobs by default)."),
+          batch_seeds: int = typer.Option(128, min=0, help="Runs of the batch figures (0: leave them out)."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
     """Time the simulation and print one JSON object (with --sweep: time a sweep).
 
@@ -58,7 +59,8 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`) and of the UR5 preset
     (`urdf_ur5_trial_ms`, with the urdf extra); what a 30-trial run costs against its kernel
     (`run_kernel_ratio`, `run_to_kernel_ratio`), 128 builds that differ in the seed
-    (`build_128_seeds_s`) and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
+    (`build_128_seeds_s`), BATCH_SEEDS runs as one flexilc.Batch against one after another (`batch_ratio`)
+    and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
     time with the basic and the joblib launcher, per job, and the kernel compile cost."""
     if sweep:
         from flexilc.apps.bench_sweep import sweep_bench
@@ -86,6 +88,9 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     except (ConfigError, HydraException, OmegaConfBaseException) as exc:  # an override pd_q_first/disturbance cannot take
         print(f"flexilc: error: {one_line(exc)}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
+    if batch_seeds:
+        from flexilc.apps.bench_batch import batch_cost
+        result.update(batch_cost(overrides or [], seeds=batch_seeds, repeats=max(1, repeats // 25)))
     result.update(startup(max(1, repeats // 17)))
     print(json.dumps(result))
 

@@ -44,6 +44,7 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ThreadPoolExecutor
 
 from flexilc.errors import ConfigError
+from flexilc.run.driver import blank_run
 from flexilc.run.history import History
 from flexilc.run.memory import budget_bytes, check_memory, run_estimate
 
@@ -161,6 +162,9 @@ class Batch:
                 if on_run is not None:
                     on_run(i, histories[i])
             return histories
+        # every history's block allocated here, from this thread's memory, which the runs one after another reuse
+        # (worker threads allocate from arenas of their own that glibc returns to the system, to fault in again)
+        blanks = [blank_run(e.loop, e.trials) for e in self.experiments]
         failed = threading.Event()
 
         def stop() -> bool:
@@ -173,7 +177,8 @@ class Batch:
                 if failed.is_set():
                     return
                 try:
-                    histories[i] = self.experiments[i].run(should_stop=stop)
+                    histories[i] = self.experiments[i].run(should_stop=stop, out=blanks[i])
+                    blanks[i] = None
                 except BaseException as exc:  # handed to the calling thread, which raises it
                     failed.set()
                     finished.put((i, exc))

@@ -92,16 +92,18 @@ class Experiment:
 
         return cls.from_config(compose_config(list(overrides)))
 
-    def run(self, on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None) -> History:
+    def run(self, on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
+            out: History | None = None) -> History:
         """Run the trials on the true closed loop and keep them all in memory; the history carries the
-        run keys (see :func:`flexilc.run.driver.run_trials`; :meth:`run_to` streams to files instead)."""
+        run keys (see :func:`flexilc.run.driver.run_trials`, whose ``out`` is this ``out``: the
+        :func:`~flexilc.run.driver.blank_run` to fill; :meth:`run_to` streams to files instead)."""
         from flexilc.run.memory import budget_bytes, check_memory, run_estimate
 
         N, n = self.loop.grid.n_samples, self.loop.n_joints
         check_memory(run_estimate(self.trials, N, n), budget_bytes(self.memory_budget_gb),
                      f"{self.trials} trials of {N} samples × {n} joints held in memory", "lower trials or use run_to()")
         history = run_trials(self.loop, self.learner, self.scenario, self.trials, self.seed, on_trial=on_trial,
-                             should_stop=should_stop)
+                             should_stop=should_stop, out=out)
         history.keys, history.u_max = dict(self.keys), self.loop.u_max
         return history
 

@@ -136,17 +136,27 @@ def iterate_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trial
             v = clip_input(v_next, result.u - v, loop.u_max) if clip else v_next
 
 
+def blank_run(loop: ClosedLoop, trials: int) -> History:
+    """A :meth:`History.blank <flexilc.run.history.History.blank>` with room for ``trials`` trials on ``loop``'s
+    grid and reference (:func:`sample_reference`), for :func:`run_trials` to fill."""
+    return History.blank(loop.grid.t, sample_reference(loop), trials)
+
+
 def run_trials(loop: ClosedLoop, learner: Learner, scenario: Scenario, trials: int, seed: int,
-               on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None) -> History:
+               on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
+               out: History | None = None) -> History:
     """All trials of :func:`iterate_trials` in one :class:`History` (memory grows with the trials).
 
     ``on_trial(k)`` is called after each finished trial k (1-based), for progress. The history's
     ``outcome`` says how the run ended (see :class:`~flexilc.run.outcome.Outcome`); on divergence the
-    diverged trial is reported but not kept.
+    diverged trial is reported but not kept. ``out``: the :func:`blank_run` of ``loop`` and ``trials`` to
+    fill, made by the caller (:class:`flexilc.experiment.batch.Batch` makes every run's in the calling thread,
+    whose memory the runs one after another would reuse); made here when None.
     """
-    outcome = Outcome()
-    reference = sample_reference(loop)
-    out = History.blank(loop.grid.t, reference, trials, outcome)
+    out = blank_run(loop, trials) if out is None else out
+    if out.n_trials != trials:
+        raise ValueError(f"out has room for {out.n_trials} trials, not {trials}")
+    outcome, reference = out.outcome, out.reference
     done = 0
     for trial in iterate_trials(loop, learner, scenario, trials, seed, outcome, should_stop, reference, out):
         done = trial.first_trial

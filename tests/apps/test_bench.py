@@ -1,5 +1,7 @@
 """flexilc.apps.bench: the table reference timed beside the closed-form one is the same move."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -20,27 +22,42 @@ def test_bench_reports_the_table_trial_time_and_its_ratio(default_setup):
     assert result["table_trial_ms"] > 0 and result["table_ratio"] == round(result["table_trial_ms"] / result["trial_ms"], 3)
 
 
-def test_the_run_cost_sets_the_runs_against_their_kernel_and_times_128_cached_builds(default_setup):
+@pytest.fixture(scope="module")
+def printed():
+    """What one `flexilc bench --repeats 5 --batch-seeds 4` prints (the whole command, run once for the tests below)."""
+    from tests.helpers.cli import cli_result
+    res = cli_result(None, "bench", "--repeats", "5", "--batch-seeds", "4")
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout)
+
+
+def test_bench_prints_one_json_object(printed):
+    assert printed["trial_ms"] > 0 and printed["samples"] == 3001
+    if printed["c_trial_ms"] is not None:
+        assert printed["c_max_abs_diff"] < 1e-9 and printed["ratio_to_c"] > 0
+    assert set(printed["planar_chain_trial_ms"]) == {"n=2", "n=3"}
+    assert 0 < printed["startup_imports_s"] < printed["startup_run_s"]
+
+
+def test_the_run_cost_sets_the_runs_against_their_kernel_and_times_128_cached_builds(printed):
     """The ratios are the printed times' quotients; the kernel's 30 trials cost about 30 of bench's single trials
     (the same two-link kernel and grid; wide bounds, as the two are timed at different moments of a loaded
     machine, which still tell 30 trials from one or from 300); a run and a job include its kernel calls; 128
     builds with one cache take far less than 128 builds without it."""
-    from flexilc.apps.bench import SEEDS, run_cost, trial_ms
-    cost = run_cost(repeats=3)
+    from flexilc.apps.bench import SEEDS
+    cost = printed
     kernel, run, run_to = cost["kernel_30_trials_ms"], cost["run_30_trials_ms"], cost["run_to_30_trials_ms"]
     assert cost["trials"] == 30 and cost["run_cost_config"] == "learner=pd_q_first scenario=disturbance"
     assert cost["run_kernel_ratio"] == round(run / kernel, 3) and cost["run_to_kernel_ratio"] == round(run_to / kernel, 3)
-    single = trial_ms(default_setup.nominal, repeats=5)
+    single = cost["trial_ms"]
     assert 0.25 * 30 * single < kernel < 4 * 30 * single, (kernel, single)
     assert run > 0.8 * kernel and run_to > 0.8 * kernel
     assert 0 < cost["build_128_seeds_s"] < 0.5 * SEEDS * cost["build_uncached_ms"] / 1e3 and cost["compose_ms"] > 0
 
 
-@pytest.mark.slow
-def test_the_startup_figure_is_a_whole_run_process_next_to_the_imports_it_cannot_do_without():
-    """A `flexilc run trials=1` process imports numba, Hydra and pyarrow and then composes, builds and runs: it takes
-    longer than a process that only imports them."""
-    from flexilc.apps.bench import startup
-    times = startup(repeats=1)
-    assert set(times) == {"startup_run_s", "startup_imports_s"}
-    assert 0 < times["startup_imports_s"] < times["startup_run_s"], times
+def test_the_batch_figures_come_from_equal_histories(printed):
+    """The four-seed batch of the bench gave the same histories as its runs one by one, and its time per trial is
+    its wall time over the 4 x 30 trials."""
+    assert printed["batch_equal"] is True and printed["batch_runs"] == 4
+    assert abs(printed["batch_trial_ms"] * 120 / 1e3 - printed["batch_s"]) < 1e-3
+    assert printed["batch_ratio"] > 0

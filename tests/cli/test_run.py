@@ -175,15 +175,6 @@ def test_bench_on_a_diverging_loop_exits_3_not_nan(capsys):
     assert len(res.stderr.strip().splitlines()) == 1
 
 
-def test_bench_prints_one_json_object(capsys):
-    res = cli_result(capsys, "bench", "--repeats", "5")
-    assert res.returncode == 0, res.stderr
-    data = json.loads(res.stdout)
-    assert data["trial_ms"] > 0 and data["samples"] == 3001
-    if data["c_trial_ms"] is not None:
-        assert data["c_max_abs_diff"] < 1e-9 and data["ratio_to_c"] > 0
-
-
 def test_eq9_violation_is_a_warning_in_stderr_and_run_json(capsys, tmp_path):
     out = tmp_path / "eq9"
     res = cli_result(capsys, "run", "learner=first_order", "learner.A=[0.95]", "trials=2", "output.rerun=false",

@@ -68,8 +68,8 @@ def test_the_runs_overlap_on_the_worker_threads(monkeypatch, seeds_and_mixed):
     both = threading.Barrier(2, timeout=60)
     original = Experiment.run
 
-    def run(self, on_trial=None, should_stop=None):
-        return original(self, on_trial=lambda k: k == 1 and both.wait(), should_stop=should_stop)
+    def run(self, on_trial=None, should_stop=None, out=None):
+        return original(self, on_trial=lambda k: k == 1 and both.wait(), should_stop=should_stop, out=out)
     monkeypatch.setattr(Experiment, "run", run)
     histories = Batch([dataclasses.replace(e, trials=2) for e in seeds_and_mixed[1][:2]], workers=2).run()
     assert [h.n_trials for h in histories] == [2, 2]
