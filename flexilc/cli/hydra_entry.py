@@ -133,6 +133,25 @@ def run_hydra(task: Callable[[DictConfig], object], args: list[str], config_name
     _call_hydra(task, args, config_name, prog)
 
 
+@contextlib.contextmanager
+def _mode_from_the_command_line(args: list[str]):
+    """Hydra 1.3 composes the whole config once more before the run, only to read ``hydra.mode`` from it
+    (``Hydra.get_mode``; 0.2 s of a single run's start-up). No flexilc config sets ``hydra.mode``
+    (tests/cli/test_hydra_entry.py checks every file), so unless an override sets it, the mode is
+    the command line's: ``-m`` a sweep, else a run, as Hydra decides when ``get_mode`` finds none."""
+    from hydra._internal.hydra import Hydra
+
+    if any("hydra.mode" in a.split("=", 1)[0] for a in args):
+        yield
+        return
+    get_mode = Hydra.get_mode
+    Hydra.get_mode = lambda self, config_name, overrides: None
+    try:
+        yield
+    finally:
+        Hydra.get_mode = get_mode
+
+
 def _call_hydra(task: Callable[[DictConfig], object], args: list[str], config_name: str, prog: str) -> None:
     """:func:`run_hydra` once its arguments are checked: the call, and the exit status of each failure."""
     register()
@@ -142,7 +161,8 @@ def _call_hydra(task: Callable[[DictConfig], object], args: list[str], config_na
     sys.stderr = _DropLine(stderr, "Error executing job with overrides")  # our line (or the sweep's) says it
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let exceptions reach us instead of Hydra's printer
     try:
-        main()
+        with _mode_from_the_command_line(args):
+            main()
     except DivergenceError as exc:
         print(f"flexilc: diverged: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_DIVERGED) from None
