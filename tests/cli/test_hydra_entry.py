@@ -2,9 +2,9 @@
 
 from pathlib import Path
 
+import flexilc.conf
 import yaml
 
-import flexilc.conf
 from flexilc.cli.hydra_entry import _mode_from_the_command_line
 
 ROOT = Path(flexilc.conf.__file__).resolve().parent
