@@ -300,6 +300,7 @@ def build_scenario(cfg, n: int) -> Scenario:
                     noise_std=(noise["q"], noise["dq"], noise["ddq"]))
 
 
+@functools.cache
 def _is_number_list(hint) -> bool:
     """Whether a schema type is ``list[float]`` (or ``list[float] | None``)."""
     args = typing.get_args(hint) if isinstance(hint, types.UnionType) else (hint,)
@@ -322,13 +323,16 @@ def check_keys(cfg, schema=Config, prefix: str = "") -> None:
         if key not in known:
             raise ConfigError(f"unknown config key {prefix}{key} (known in {prefix.rstrip('.') or 'the run config'}: "
                               f"{', '.join(sorted(known))})")
-        sub = OmegaConf.get_type(cfg[key]) if hints[key] is typing.Any and isinstance(cfg[key], DictConfig) else hints[key]
-        if dataclasses.is_dataclass(sub):
-            check_keys(cfg[key], sub, f"{prefix}{key}.")
-        elif _is_number_list(hints[key]) and cfg[key] is not None:
-            values = list(cfg[key])
-            if any(not isinstance(v, (int, float)) or isinstance(v, bool) for v in values):
-                raise ConfigError(f"{prefix}{key} must be a flat list of numbers, got {_plain(cfg[key])}")
+        hint = hints[key]
+        if hint is typing.Any or dataclasses.is_dataclass(hint) or _is_number_list(hint):  # else nothing to look at
+            node = cfg[key]
+            sub = OmegaConf.get_type(node) if hint is typing.Any and isinstance(node, DictConfig) else hint
+            if dataclasses.is_dataclass(sub):
+                check_keys(node, sub, f"{prefix}{key}.")
+            elif _is_number_list(hint) and node is not None:
+                values = list(node)
+                if any(not isinstance(v, (int, float)) or isinstance(v, bool) for v in values):
+                    raise ConfigError(f"{prefix}{key} must be a flat list of numbers, got {_plain(node)}")
 
 
 def run_keys(cfg) -> dict:
