@@ -130,7 +130,7 @@ def collect_cmd(sweep: Path = typer.Argument(..., help="A sweep directory (flexi
 @app.command("tune")
 def tune_cmd(study: str = typer.Argument(..., help="A study in conf/tune, e.g. pd_q_first_disturbance."),
              budget: int = typer.Option(None, min=1, help="Runs in the study (default: the study's budget)."),
-             storage: str = typer.Option(None, help="Optuna storage URL, e.g. sqlite:///study.db (default: the journal file outputs/tune/STUDY.log)."),
+             storage: str = typer.Option(None, help="Optuna storage URL (default: the journal outputs/tune/STUDY.log)."),
              out: Path = typer.Option(None, help="Where to write the preset (default: experiments/)."),
              progress_mode: str = typer.Option("auto", "--progress", help="auto, always or never.")) -> None:
     """Tune a learner's parameters on a scenario (Optuna; resumable) and write the best as a preset."""
