@@ -149,32 +149,23 @@ def lifted_model(loop: ClosedLoop, learner: HigherOrderILC, x0: np.ndarray, v: n
     return LTVLifted(nominal_trial_ltv(loop, x0, v), learner.error.weights, learner.lead)
 
 
-def q_filter_matrix(learner: HigherOrderILC, N: int) -> np.ndarray | None:
-    """The learner's zero-phase Q-filter as an N × N matrix acting along time, or None."""
-    if learner.q_filter is None:
-        return None
-    return learner.q_filter(np.eye(N))
-
-
 class OneTrialMaps:
     """The maps M_i = 𝒬(A_i − B_i H) of the input-error recursion, applied without forming them.
 
     ``apply(i, x)`` computes M_i x and ``apply_t(i, y)`` computes M_iᵀ y, for lifted vectors of
-    length N·n (time-major). ``Q``: the learner's :func:`q_filter_matrix` when the caller has it already
-    (it depends on the learner and N only; the robustness map reuses it at every point).
+    length N·n (time-major).
     """
 
-    def __init__(self, learner: HigherOrderILC, model: LiftedModel | LTVLifted, Q: np.ndarray | None = None):
+    def __init__(self, learner: HigherOrderILC, model: LiftedModel | LTVLifted):
         self.learner, self.model = learner, model
-        self.Q = q_filter_matrix(learner, model.n_samples) if Q is None else Q
-        self._Qt = None if self.Q is None else np.ascontiguousarray(self.Q.T)
 
     def _q(self, x: np.ndarray, transpose: bool = False) -> np.ndarray:
-        """𝒬 x by the learner's own filter (O(N)); 𝒬ᵀ x by its matrix (the edges make 𝒬 non-symmetric)."""
-        if self.Q is None:
+        """𝒬 x by the learner's own filter, 𝒬ᵀ x by its adjoint (both O(N); the edges make 𝒬 non-symmetric)."""
+        q_filter = self.learner.q_filter
+        if q_filter is None:
             return x
         X = x.reshape(-1, self.model.n)
-        return (self._Qt @ X if transpose else self.learner.q_filter(X)).ravel()
+        return (q_filter.adjoint(X) if transpose else q_filter(X)).ravel()
 
     def _diag(self, gains: np.ndarray, x: np.ndarray) -> np.ndarray:
         return (x.reshape(-1, self.model.n) * gains).ravel()
@@ -190,7 +181,7 @@ class OneTrialMaps:
 
     def is_causal(self, tol: float = 0.0) -> bool:
         """True when every M_i is block lower triangular in time (no Q-filter, H causal)."""
-        return self.Q is None and self.model.is_causal(tol)
+        return self.learner.q_filter is None and self.model.is_causal(tol)
 
     def diagonal_blocks(self) -> np.ndarray:
         """H_jj, the n × n diagonal time blocks of H; shape (N, n, n)."""

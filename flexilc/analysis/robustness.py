@@ -29,7 +29,7 @@ from flexilc.analysis.analyze import linearised_first_trial, monotonic_bound, pr
 from flexilc.analysis.any_learner import predicted_errors
 from flexilc.analysis.any_learner import verdict as any_verdict
 from flexilc.analysis.convergence import spectral_radius
-from flexilc.analysis.lifted import OneTrialMaps, q_filter_matrix
+from flexilc.analysis.lifted import OneTrialMaps
 from flexilc.analysis.result import worst_ratio
 from flexilc.analysis.rk4_limit import loop_step_limit
 from flexilc.analysis.steps import OnStep, Steps
@@ -104,9 +104,8 @@ def true_loop(nominal: ClosedLoop, factors: dict) -> ClosedLoop:
     return replace(nominal, plant=nominal.plant.scaled(factors)) if factors else nominal
 
 
-def evaluate_point(loop: ClosedLoop, learner, trials: int, q_matrix: np.ndarray | None = None) -> dict:
-    """The verdict of ``learner`` (with its nominal model) on the true closed loop ``loop``, linearised;
-    ``q_matrix``: an eq. 7 learner's :func:`~flexilc.analysis.lifted.q_filter_matrix`, if already computed.
+def evaluate_point(loop: ClosedLoop, learner, trials: int) -> dict:
+    """The verdict of ``learner`` (with its nominal model) on the true closed loop ``loop``, linearised.
 
     Returns
     -------
@@ -119,7 +118,7 @@ def evaluate_point(loop: ClosedLoop, learner, trials: int, q_matrix: np.ndarray 
     try:
         if isinstance(learner, HigherOrderILC):
             first, model = linearised_first_trial(loop, learner)
-            maps = OneTrialMaps(learner, model, q_matrix)
+            maps = OneTrialMaps(learner, model)
             rho = spectral_radius(maps)["value"]
             predicted = predicted_from(loop, learner, first, model, trials)
             bound = monotonic_bound(maps, predicted["norm_e_q"])["value"]
@@ -186,11 +185,9 @@ def robustness_map(experiment, grid: RobustnessGrid, on_step: OnStep | None = No
     factor_sets = grid.points()
     steps = Steps(len(factor_sets), on_step)
     learner, points = experiment.learner, []
-    q_matrix = (q_filter_matrix(learner, experiment.nominal.grid.n_samples) if isinstance(learner, HigherOrderILC)
-                else None)
     for factors in factor_sets:
         steps("robustness map: " + (", ".join(f"{k} ×{f:.3g}" for k, f in factors.items()) or "nominal"))
-        point = evaluate_point(true_loop(experiment.nominal, factors), learner, grid.trials, q_matrix)
+        point = evaluate_point(true_loop(experiment.nominal, factors), learner, grid.trials)
         points.append({"factors": factors, **point})
     ranges = {p: verdict_range(points, p) for p in grid.params}
     name = experiment.keys["learner"]

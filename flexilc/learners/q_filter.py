@@ -126,6 +126,46 @@ def _sosfiltfilt(sos, zi_unit, x):  # pragma: no cover - compiled
     return ext[n - 1:2 * n - 1].copy()
 
 
+@njit_cached()
+def _sosfiltfilt_adjoint(sos, zi_unit, y):  # pragma: no cover - compiled
+    """𝒬ᵀ y for the 𝒬 of :func:`_sosfiltfilt`, along axis 0 of ``y`` (N, C), in O(N): its transpose taken
+    factor by factor. With L = 3N − 2, 𝒬 = C R F R F E: E the even extension (L × N), F the forward pass,
+    F = T + r e₀ᵀ (T the cascade from rest, lower-triangular Toeplitz; r (L,) the cascade's response to
+    no input from the rest state ``zi_unit``, scaled by the first sample), R the time reversal, C the
+    crop of the N samples kept. As Tᵀ = R T R, 𝒬ᵀ = Eᵀ (R T R + e₀ rᵀ)(T + e_{L−1} rᵀ R) Cᵀ: a pass
+    from rest forward, one backward, each plus one inner product with r, then the extension folded back."""
+    n, columns = y.shape
+    length = 3 * n - 2
+    rest = np.zeros_like(zi_unit)
+    r = np.zeros((length, 1))  # the response to a unit first sample from zi_unit, minus the one from rest
+    r[0, 0] = 1.0
+    impulse = r.copy()
+    _sosfilt(sos, zi_unit, r, False, 0)
+    _sosfilt(sos, rest, impulse, False, 0)
+    d = np.zeros((length, columns))  # Cᵀ y
+    d[n - 1:2 * n - 1] = y
+    last = np.zeros(columns)  # r · R Cᵀ y
+    for c in range(columns):
+        for i in range(n):
+            last[c] += (r[2 * n - 2 - i, 0] - impulse[2 * n - 2 - i, 0]) * y[i, c]
+    _sosfilt(sos, rest, d, False, 0)
+    for c in range(columns):
+        d[length - 1, c] += last[c]
+    first = np.zeros(columns)  # r · d, before the backward pass
+    for c in range(columns):
+        for i in range(length):
+            first[c] += (r[i, 0] - impulse[i, 0]) * d[i, c]
+    _sosfilt(sos, rest, d, True, 0)
+    for c in range(columns):
+        d[0, c] += first[c]
+    out = d[n - 1:2 * n - 1].copy()  # Eᵀ: each sample gathers its two mirror images
+    for m in range(1, n):
+        out[m] += d[n - 1 - m]
+    for m in range(n - 1):
+        out[m] += d[3 * n - 3 - m]
+    return out
+
+
 @dataclass(frozen=True)
 class ZeroPhaseLowPass:
     """Forward–backward Butterworth low-pass.
@@ -173,6 +213,12 @@ class ZeroPhaseLowPass:
         """Filter along time (axis 0); ``x`` has shape (N, ...) with N ≥ 2."""
         x = np.asarray(x, dtype=float)
         return _sosfiltfilt(self._sos, self._zi, np.ascontiguousarray(x.reshape(x.shape[0], -1))).reshape(x.shape)
+
+    def adjoint(self, y: np.ndarray) -> np.ndarray:
+        """𝒬ᵀ y, the transpose of this filter as a linear map along time (axis 0), in O(N) (the edges make 𝒬
+        non-symmetric); ``y`` has shape (N, ...) with N ≥ 2."""
+        y = np.asarray(y, dtype=float)
+        return _sosfiltfilt_adjoint(self._sos, self._zi, np.ascontiguousarray(y.reshape(y.shape[0], -1))).reshape(y.shape)
 
     def gain(self, omega: np.ndarray) -> np.ndarray:
         """|Q(e^{jωdt})| of the whole zero-phase filter, i.e. the one-pass magnitude squared.

@@ -36,3 +36,19 @@ def test_a_cutoff_too_low_to_design_is_a_config_error_naming_it():
     from flexilc.errors import ConfigError
     with pytest.raises(ConfigError, match=r"learner\.q_filter\.cutoff_hz = 2\.22045e-16 Hz is too low"):
         ZeroPhaseLowPass(2.220446049250313e-16, 2, 1e-3)
+
+
+@pytest.mark.parametrize(("order", "cutoff_hz", "n"), [(1, 5.0, 2), (2, 3.0, 37), (3, 8.0, 400), (MAX_ORDER, 2.0, 301)])
+def test_the_adjoint_is_the_transpose_of_the_filter_as_a_matrix(order, cutoff_hz, n, rng):
+    """𝒬ᵀ y in O(N) against the dense matrix of the filter (its columns: the filtered unit vectors), and the
+    adjoint identity <𝒬 x, y> = <x, 𝒬ᵀ y>, in two columns at once and in the (N, a, b) shape the learner uses."""
+    f = ZeroPhaseLowPass(cutoff_hz=cutoff_hz, order=order, dt=1e-3)
+    Q = f(np.eye(n))
+    assert not np.allclose(Q, Q.T)  # the edges: the transpose is not the filter itself
+    y = rng.standard_normal((n, 2))
+    np.testing.assert_allclose(f.adjoint(y), Q.T @ y, rtol=0, atol=1e-12 * np.abs(Q.T @ y).max())
+    x = rng.standard_normal((n, 2))
+    assert np.isclose(np.vdot(f(x), y), np.vdot(x, f.adjoint(y)), rtol=1e-12)
+    y3 = rng.standard_normal((n, 2, 3))
+    np.testing.assert_allclose(f.adjoint(y3), (Q.T @ y3.reshape(n, -1)).reshape(y3.shape), rtol=0,
+                               atol=1e-12 * np.abs(y3).max())
