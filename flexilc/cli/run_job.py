@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -17,31 +17,40 @@ from flexilc.errors import ConfigError, DivergenceError, Interrupted
 from flexilc.experiment.record import RUN_FILE, RunRecord
 from flexilc.run.outcome import DIVERGED, INTERRUPTED, Outcome
 
-_SWEEP_CACHE: dict = {}  # {sweep directory: BuildCache}, the sweep this process runs jobs of now
+_SWEEPS: dict = {}  # {sweep directory: SweepJobs}, the sweep this process runs jobs of now
 
 
-def sweep_cache(sweep_dir: str | None):
-    """The :class:`~flexilc.config.build.BuildCache` of the sweep in ``sweep_dir`` (None: a single run, no
-    cache): the jobs of one sweep that a process runs (the basic launcher's, or a flexilc launcher worker's)
-    build their plant, loops and checks once per distinct plant, feedback, reference, scenario and sim
-    config; a new sweep starts a new cache, so a file a plant or reference reads is read again."""
-    if sweep_dir is None:
-        return None
+@dataclass
+class SweepJobs:
+    """What the jobs of one sweep that a process runs share: ``cache``, the
+    :class:`~flexilc.config.build.BuildCache` (the plant, loops and checks built once per distinct plant,
+    feedback, reference, scenario and sim config), and ``built``, the experiments built by the launcher's
+    check of jobs (:func:`build_job`) that have not run yet, by job number."""
+
+    cache: object
+    built: dict = field(default_factory=dict)
+
+
+def sweep_jobs(sweep_dir: str) -> SweepJobs:
+    """The :class:`SweepJobs` of the sweep in ``sweep_dir``, for the jobs a process runs of it (the basic
+    launcher's, or a flexilc launcher worker's); a new sweep starts afresh, so a file a plant or reference
+    reads is read again."""
     from flexilc.config.build import BuildCache
 
-    if sweep_dir not in _SWEEP_CACHE:
-        _SWEEP_CACHE.clear()
-        _SWEEP_CACHE[sweep_dir] = BuildCache()
-    return _SWEEP_CACHE[sweep_dir]
+    if sweep_dir not in _SWEEPS:
+        _SWEEPS.clear()
+        _SWEEPS[sweep_dir] = SweepJobs(BuildCache())
+    return _SWEEPS[sweep_dir]
 
 
-def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None) -> tuple[Outcome, dict]:
+def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None, built=None) -> tuple[Outcome, dict]:
     """Run the experiment of ``cfg``, streaming its outputs into ``out_dir``.
 
     ``job`` (Hydra's job number and overrides) is kept in run.json; ``cache`` is the sweep's
-    :func:`sweep_cache`. Returns how it ended and the final run.json content. Raises ConfigError for bad
-    values; run.json is written in every case: ``running`` first, then the final status once
-    (:class:`~flexilc.experiment.record.RunRecord`).
+    :class:`~flexilc.config.build.BuildCache`; ``built``, the experiment :func:`build_job` built and checked
+    from ``cfg`` (None: build it here). Returns how it ended and the final run.json content. Raises
+    ConfigError for bad values; run.json is written in every case: ``running`` first, then the final
+    status once (:class:`~flexilc.experiment.record.RunRecord`).
     """
     from flexilc.config.build import run_keys  # the numeric core, imported where a job runs
     from flexilc.experiment.experiment import Experiment
@@ -53,12 +62,14 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None)
     stop = StopRequest()
     record = RunRecord(out_dir, signal=lambda: stop.name or None, **run_keys(cfg), output_dir=str(out_dir), job=job)
     record.start()
-    try:
-        exp = Experiment.from_config(cfg, cache=cache)
-        check_sinks(cfg.output)
-    except ConfigError as exc:
-        record.fail(str(exc))
-        raise
+    exp = built
+    if exp is None:
+        try:
+            exp = Experiment.from_config(cfg, cache=cache)
+            check_sinks(cfg.output)
+        except ConfigError as exc:
+            record.fail(str(exc))
+            raise
     for message in exp.warnings:
         print(f"flexilc: warning: {message}", file=sys.stderr)
     with stop:  # a signal ends the run after the current trial; the writes complete
@@ -83,15 +94,35 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None)
 def check_job(cfg: DictConfig, cache: dict) -> None:
     """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
     check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`,
-    with its ``cache``) and the outputs' (``output.histories``, ``output.sinks``, ``output.progress``)."""
+    with its ``cache``) and the outputs' (:func:`check_outputs`)."""
     from flexilc.config.build import check_run
+
+    check_run(cfg, cache)
+    check_outputs(cfg)
+
+
+def check_outputs(cfg: DictConfig) -> None:
+    """The checks of ``output.histories``, ``output.sinks`` and ``output.progress`` a run makes."""
     from flexilc.experiment.sinks import check_sinks
     from flexilc.io.parquet import check_histories
 
-    check_run(cfg, cache)
     check_histories(cfg.output.histories)
     check_sinks(cfg.output)
     check_mode(cfg.output.progress)
+
+
+def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> None:
+    """Build job ``num`` of the sweep in ``sweep_dir`` from its config ``cfg``, with every check
+    :func:`execute` makes before the first trial (the build's, :func:`check_outputs`), and keep the
+    experiment for the job's run in this process (``hydra/launcher=flexilc`` checks a sweep's jobs so,
+    where they run: a build is the check, and the run builds nothing again). Raises ConfigError as
+    :func:`execute` would, keeping nothing."""
+    from flexilc.experiment.experiment import Experiment
+
+    jobs = sweep_jobs(sweep_dir)
+    exp = Experiment.from_config(cfg, cache=jobs.cache)
+    check_outputs(cfg)
+    jobs.built[num] = exp
 
 
 def refuse_used_run_dir(args: list[str]) -> None:
@@ -155,9 +186,10 @@ class RunTask:
 
         hydra = HydraConfig.get()
         out_dir = Path(hydra.runtime.output_dir)
-        cache = sweep_cache(str(hydra.sweep.dir) if hydra.mode == RunMode.MULTIRUN else None)
-        outcome, info = execute(cfg, out_dir, job={"num": hydra.job.get("num"), "overrides": list(hydra.overrides.task)},
-                                cache=cache)
+        num = hydra.job.get("num")
+        sweep = sweep_jobs(str(hydra.sweep.dir)) if hydra.mode == RunMode.MULTIRUN else SweepJobs(None)
+        outcome, info = execute(cfg, out_dir, job={"num": num, "overrides": list(hydra.overrides.task)},
+                                cache=sweep.cache, built=sweep.built.pop(num, None))
         K = info["trials_completed"]
         if outcome.status == DIVERGED:
             raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,

@@ -11,7 +11,8 @@ job's config (:func:`flexilc.cli.run_job.check_job`: the checks of a run's build
 plant built once per distinct plant config, no gravity feed-forward). A sweep with a bad key, group option or
 value in any job (``trials=5,0``) fails before any job runs, with one line naming the job; with
 ``max_batch_size`` set, every batch is checked before the first is launched. Launching is
-Hydra's launcher's, unchanged.
+Hydra's launcher's, unchanged; a launcher with a ``check_jobs`` method (``hydra/launcher=flexilc``) makes
+the check itself, on the processes that run the jobs, and is closed when the sweep ends.
 
 At the end it prints one line on how the jobs ended (``flexilc collect`` gives the detail).
 Its config node is conf/hydra/sweeper/flexilc.yaml.
@@ -40,17 +41,21 @@ class FlexilcSweeper(BasicSweeper):
 
     def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
         """Check every job of the sweep (all batches, with the first) as :func:`flexilc.config.build.build_run`
-        would, before any job starts; raise a one-line error naming the first bad job."""
+        would, before any job starts; raise a one-line error naming the first bad job. A launcher that
+        checks jobs itself (``check_jobs``: hydra/launcher=flexilc, on its workers) is handed them."""
         if self.overrides is not None and self.batch_index > 1:
             return  # checked with the first batch
         jobs = [job for b in self.overrides for job in b] if self.overrides is not None else list(batch)
+        if hasattr(self.launcher, "check_jobs"):
+            self.launcher.check_jobs(jobs)
+            return
         from flexilc.cli.run_job import check_job  # the numeric core, imported only when a sweep is checked
         from flexilc.errors import ConfigError
 
-        composer = JobComposer(self.hydra_context.config_loader, self.config, keep_hydra=False)
+        composer = JobComposer(self.hydra_context.config_loader, self.config)
         cache: dict = {}  # what check_job computes once per sweep (plants, RK4 step limits)
         for num, overrides in enumerate(jobs):
-            cfg, _ = composer.job(overrides)
+            cfg = composer.job(overrides)
             try:
                 check_job(cfg, cache)
             except ConfigError as exc:
@@ -60,6 +65,8 @@ class FlexilcSweeper(BasicSweeper):
         try:
             return super().sweep(arguments)
         finally:
+            if hasattr(self.launcher, "close"):  # a launcher that keeps workers from its check_jobs
+                self.launcher.close()
             if self.overrides is not None:  # the jobs were laid out: say how they ended
                 from flexilc.apps.collect import sweep_report
                 for line in sweep_report(Path(self.config.hydra.sweep.dir)):
@@ -72,14 +79,14 @@ class JobComposer:
     A job's overrides split into choices (group options, additions, deletions, ``hydra.*`` keys: what
     composition needs) and plain values (``seed=3``, ``learner.B=[0.4]``); the choices are composed with
     the sweep's master config once (``loader.load_sweep_config``), the values applied to that config in
-    place (:class:`JobConfigs`). ``keep_hydra``: keep the ``hydra`` node (a launcher's job config) or drop
-    it (the task's config, for the checks).
+    place (:class:`JobConfigs`).
     """
 
-    def __init__(self, loader, master, keep_hydra: bool):
-        self.loader, self.master, self.keep_hydra = loader, master, keep_hydra
+    def __init__(self, loader, master):
+        self.loader, self.master = loader, master
         self.parser = OverridesParser.create(config_loader=loader)
         self._groups: dict[str, bool] = {}
+        self._parsed: dict[str, Override] = {}  # a sweep's jobs repeat a few override strings
         self._composed: dict[tuple, JobConfigs] = {}
 
     def plain_value(self, o: Override) -> bool:
@@ -90,17 +97,28 @@ class JobComposer:
             self._groups[o.key_or_group] = bool(self.loader.get_group_options(o.key_or_group))
         return not self._groups[o.key_or_group]
 
-    def job(self, overrides: Sequence[str]) -> tuple[Any, list[Override]]:
-        """The config of the job with ``overrides`` (changed in place by the next call) and its parsed overrides."""
-        parsed = self.parser.parse_overrides(list(overrides))
-        choices = tuple(o.input_line for o in parsed if not self.plain_value(o))
+    def split(self, overrides: Sequence[str]) -> tuple[list[Override], tuple[str, ...], list[Override]]:
+        """A job's parsed ``overrides``, its choices (as written) and its plain values."""
+        for line in overrides:
+            if line not in self._parsed:
+                self._parsed[line] = self.parser.parse_overrides([line])[0]
+        parsed = [self._parsed[line] for line in overrides]
+        return (parsed, tuple(o.input_line for o in parsed if not self.plain_value(o)),
+                [o for o in parsed if self.plain_value(o)])
+
+    def compose(self, choices: tuple[str, ...]):
+        """The job config (``hydra`` node included) of ``choices``, composed anew."""
+        return self.loader.load_sweep_config(master_config=self.master, sweep_overrides=list(choices))
+
+    def job(self, overrides: Sequence[str]):
+        """The task's config (no ``hydra`` node) of the job with ``overrides``, changed in place by the next call."""
+        _, choices, values = self.split(overrides)
         if choices not in self._composed:
-            cfg = self.loader.load_sweep_config(master_config=self.master, sweep_overrides=list(choices))
-            if not self.keep_hydra:
-                with open_dict(cfg):
-                    del cfg["hydra"]  # a job's config, as the task function gets it
+            cfg = self.compose(choices)
+            with open_dict(cfg):
+                del cfg["hydra"]  # a job's config, as the task function gets it
             self._composed[choices] = JobConfigs(cfg)
-        return self._composed[choices].job([o for o in parsed if self.plain_value(o)]), parsed
+        return self._composed[choices].job(values)
 
 
 class JobConfigs:
