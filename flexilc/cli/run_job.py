@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from flexilc.cli.progress import check_mode, progress
 from flexilc.cli.signals import StopRequest
@@ -24,11 +24,13 @@ _SWEEPS: dict = {}  # {sweep directory: SweepJobs}, the sweep this process runs 
 class SweepJobs:
     """What the jobs of one sweep that a process runs share: ``cache``, the
     :class:`~flexilc.config.build.BuildCache` (the plant, loops and checks built once per distinct plant,
-    feedback, reference, scenario and sim config), and ``built``, the experiments built by the launcher's
-    check of jobs (:func:`build_job`) that have not run yet, by job number."""
+    feedback, reference, scenario and sim config), ``built``, the experiments built by the launcher's
+    check of jobs (:func:`build_job`) that have not run yet, by job number, and ``checks``, what that check
+    computes once (:func:`check_outputs`)."""
 
     cache: object
     built: dict = field(default_factory=dict)
+    checks: dict = field(default_factory=dict)
 
 
 def sweep_jobs(sweep_dir: str) -> SweepJobs:
@@ -93,22 +95,27 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None,
 
 def check_job(cfg: DictConfig, cache: dict) -> None:
     """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
-    check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`,
-    with its ``cache``) and the outputs' (:func:`check_outputs`)."""
+    check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`)
+    and the outputs' (:func:`check_outputs`), with what they compute once per sweep kept in ``cache``."""
     from flexilc.config.build import check_run
 
     check_run(cfg, cache)
-    check_outputs(cfg)
+    check_outputs(cfg, cache)
 
 
-def check_outputs(cfg: DictConfig) -> None:
-    """The checks of ``output.histories``, ``output.sinks`` and ``output.progress`` a run makes."""
+def check_outputs(cfg: DictConfig, cache: dict) -> None:
+    """The checks of ``output.histories``, ``output.sinks`` and ``output.progress`` a run makes, once per
+    distinct ``output`` node (its resolved values: each sink's class is imported and its parameters
+    bound) in ``cache``."""
     from flexilc.experiment.sinks import check_sinks
     from flexilc.io.parquet import check_histories
 
-    check_histories(cfg.output.histories)
-    check_sinks(cfg.output)
-    check_mode(cfg.output.progress)
+    key = ("output", repr(OmegaConf.to_container(cfg.output, resolve=True)))
+    if key not in cache:
+        check_histories(cfg.output.histories)
+        check_sinks(cfg.output)
+        check_mode(cfg.output.progress)
+        cache[key] = True
 
 
 def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> None:
@@ -121,7 +128,7 @@ def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> None:
 
     jobs = sweep_jobs(sweep_dir)
     exp = Experiment.from_config(cfg, cache=jobs.cache)
-    check_outputs(cfg)
+    check_outputs(cfg, jobs.checks)
     jobs.built[num] = exp
 
 
