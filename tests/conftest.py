@@ -4,12 +4,18 @@ import numpy as np
 import pytest
 
 from flexilc.experiment.experiment import Experiment
+from tests.helpers.groups import MODULE_GROUPS
 
 
-def pytest_collection_modifyitems(items):
-    """Long work first, so that no worker is left alone with it at the end: the xdist groups (one worker
-    compiles their kernel and runs them, tests/helpers/groups.py), then the end-to-end tests (child processes,
-    sweeps, the browser), then the rest, each in collection order. pytest-xdist hands the tests out in this order."""
+def pytest_collection_modifyitems(config, items):
+    """The tests of a module of :data:`tests.helpers.groups.MODULE_GROUPS` join its xdist group. Long work first,
+    so that no worker is left alone with it at the end: the xdist groups (one worker compiles their kernel and runs
+    them, tests/helpers/groups.py), then the end-to-end tests (child processes, sweeps, the browser), then the rest,
+    each in collection order. pytest-xdist hands the tests out in this order."""
+    for item in items:
+        group = MODULE_GROUPS.get(item.path.relative_to(config.rootpath).as_posix())
+        if group is not None:
+            item.add_marker(group)
     items.sort(key=lambda item: 0 if item.get_closest_marker("xdist_group") else 1 if item.get_closest_marker("e2e") else 2)
 
 
