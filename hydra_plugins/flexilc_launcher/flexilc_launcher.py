@@ -41,7 +41,7 @@ from multiprocessing.connection import wait
 from pathlib import Path
 
 from hydra.core.singleton import Singleton
-from hydra.core.utils import JobReturn, configure_log, setup_globals
+from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
 from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig
@@ -224,7 +224,7 @@ class _Workers:
             while busy:
                 for pipe in wait(list(busy)):
                     try:
-                        idx, ok, value = pipe.recv()
+                        idx, ok, value = _received(pipe)
                     except EOFError:
                         raise RuntimeError(f"hydra/launcher=flexilc: a worker ended while on job {busy[pipe]}") from None
                     del busy[pipe]
@@ -260,20 +260,14 @@ def _kill(processes) -> None:
         process.join()
 
 
-#: Whether this worker waits for its next job (a signal then ends it: see _serve).
-_IDLE = False
-
-
 def _serve(pipe, instances, hydra_context, task_function, config) -> None:
     """A worker: Hydra's and flexilc's process state (the config store, job runtime, resolvers) restored as
     the joblib launcher restores them in its workers, then each job that comes over ``pipe`` checked or run
     (:class:`JobRunner`), its result sent back, until ``None`` or the launching process's end.
 
-    A SIGINT or SIGTERM during a job is a stop request for it and the jobs to come
-    (:class:`flexilc.cli.signals.StopRequest` holds it for the process); one while waiting for a job ends
-    the worker (the launching process is gone or ending).
+    A SIGINT or SIGTERM is a stop request for the current job and those to come
+    (:class:`flexilc.cli.signals.StopRequest` holds it for the process): they run, and end as interrupted.
     """
-    global _IDLE
     from flexilc.cli.signals import StopRequest
     from flexilc.config.schema import register
 
@@ -284,18 +278,14 @@ def _serve(pipe, instances, hydra_context, task_function, config) -> None:
 
     def request(signum, frame):
         StopRequest.signal = signum
-        if _IDLE:
-            raise SystemExit(128 + signum)
 
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, request)
     while True:
-        _IDLE = True
         try:
             job = pipe.recv()
-        except EOFError:
+        except EOFError:  # the launching process has ended
             return
-        _IDLE = False
         if job is None:
             return
         kind, idx, overrides = job
@@ -309,18 +299,37 @@ def _serve(pipe, instances, hydra_context, task_function, config) -> None:
         _send(pipe, reply)
 
 
+def _carried(ok: bool, value) -> BaseException | None:
+    """The exception a worker's reply carries: the one the runner raised, or the task's of a failed job."""
+    if not ok:
+        return value
+    return value._return_value if isinstance(value, JobReturn) and value.status == JobStatus.FAILED else None
+
+
 def _send(pipe, reply: tuple) -> None:
-    """Send ``reply``; an exception that cannot be pickled goes as its text (a RuntimeError)."""
+    """Send ``reply`` (job number, whether the runner returned, what it returned or raised) with the
+    ``__cause__`` of the exception it carries, which pickling drops (flexilc's error line reads it); an
+    exception that cannot be pickled goes as its text (a RuntimeError)."""
+    idx, ok, value = reply
+    exc = _carried(ok, value)
+    cause = None if exc is None else exc.__cause__
     try:
-        pipe.send(reply)
+        pipe.send((idx, ok, value, cause))
     except Exception:
-        idx, ok, value = reply
-        if isinstance(value, JobReturn):
-            exc = value._return_value
-            value._return_value = RuntimeError(f"{type(exc).__name__}: {exc}")
+        text = RuntimeError(f"{type(exc).__name__}: {exc}" + ("" if cause is None else f": {cause}"))
+        if ok:
+            value._return_value = text
         else:
-            value = RuntimeError(f"{type(value).__name__}: {value}")
-        pipe.send((idx, ok, value))
+            value = text
+        pipe.send((idx, ok, value, None))
+
+
+def _received(pipe) -> tuple:
+    """A reply :func:`_send` sent, its exception's ``__cause__`` restored."""
+    idx, ok, value, cause = pipe.recv()
+    if cause is not None:
+        _carried(ok, value).__cause__ = cause
+    return idx, ok, value
 
 
 class _ForwardSignals:

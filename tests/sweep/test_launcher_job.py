@@ -20,7 +20,7 @@ from omegaconf import OmegaConf, open_dict
 from flexilc.config.compose import CONFIG_DIR
 from flexilc.config.schema import register
 from hydra_plugins.flexilc_launcher._job import JobRunner, YamlSnapshot
-from tests.helpers.cli import start
+from tests.helpers.cli import cli, start
 from tests.helpers.runs import status, wait_for
 
 #: Jobs of one sweep: repeated and new sets of choices, plain values at the top and nested, a list, a
@@ -41,8 +41,9 @@ def hydra_sweep(tmp_path):
     state = Singleton.get_state()
     register()
     hydra = Hydra.create_main_hydra2(task_name="flexilc", config_search_path=create_config_search_path(str(CONFIG_DIR)))
-    master = hydra.compose_config(config_name="config", overrides=[f"hydra.sweep.dir={tmp_path / 'sweep'}"],
-                                  run_mode=RunMode.MULTIRUN, with_log_configuration=False)
+    overrides = [f"hydra.sweep.dir={tmp_path / 'sweep'}", "hydra.mode=MULTIRUN"]  # as `flexilc run -m` has them
+    master = hydra.compose_config(config_name="config", overrides=overrides, run_mode=RunMode.MULTIRUN,
+                                  with_log_configuration=False)
     HydraConfig.instance().set_config(master)
     yield master, HydraContext(config_loader=hydra.config_loader, callbacks=Callbacks(master)), hydra.config_loader
     Singleton.set_state(state)
@@ -108,6 +109,18 @@ def test_a_job_only_the_build_refuses_stops_the_sweep_on_the_workers_before_any_
         "flexilc: error: job 2 (trials=0 output.rerun=False output.histories=summary output.progress=never): "
         "trials must be ≥ 1, got 0"]
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
+
+
+@pytest.mark.e2e  # sweeps through the launcher's worker processes
+@pytest.mark.parametrize("bad", [["learner=first_order", "learner.ordr=1,2"], ["seed=0,1,x"]])
+def test_a_bad_key_or_value_stops_the_sweep_on_the_workers_with_the_basic_launchers_line(tmp_path, capsys, bad):
+    """A composition error raised on a worker keeps its cause, which flexilc's one-line error reads."""
+    code, err = cli(capsys, "run", "-m", *bad, "trials=1", *QUIET, f"hydra.sweep.dir={tmp_path / 'basic'}")
+    proc = start("-m", "hydra/launcher=flexilc", "hydra.launcher.n_jobs=2", *bad, "trials=1", *QUIET,
+                 f"hydra.sweep.dir={tmp_path / 'flexilc'}")
+    _, mine = proc.communicate(timeout=300)
+    assert (proc.returncode, mine) == (code, err) and code == 2 and len(err.strip().splitlines()) == 1
+    assert not [p for p in (tmp_path / "flexilc").iterdir() if p.is_dir()]
 
 
 @pytest.mark.e2e  # a sweep through the launcher's worker processes, signalled
