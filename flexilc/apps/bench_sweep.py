@@ -1,11 +1,13 @@
-"""``flexilc bench --sweep``: what a sweep costs per job, with the basic and the joblib launcher.
+"""``flexilc bench --sweep``: what a sweep costs per job, with the basic, flexilc's and the joblib launcher.
 
 The same sweep (``learner=first_order,third_order,pd_q_first,pd_q_third 'seed=range(S)'``, 30
-trials, ``output.rerun=false output.histories=summary``) runs with the basic launcher and then with
-``hydra/launcher=joblib``, one right after the other, each a real ``flexilc run -m`` in its own
-process. Reported: the wall times and their ratio, the wall time per job, the median time a job
-spends in flexilc (``wall_time_s`` of its run.json: build, trials, writes) and so the share left to
-Hydra (composing the job's config, writing ``.hydra/``, the launcher). Then the numba kernels:
+trials, ``output.rerun=false output.histories=summary``) runs with the basic launcher, then with
+``hydra/launcher=flexilc`` and then with ``hydra/launcher=joblib``, one right after the other, each a
+real ``flexilc run -m`` in its own process. Reported: the wall times and their ratios to the basic
+launcher's, the wall time per job, whether every job's summary.parquet of the flexilc launcher equals
+the basic launcher's (``flexilc_summaries_equal``), the median time a job spends in flexilc
+(``wall_time_s`` of its run.json: build, trials, writes) and so the share left to Hydra (composing the
+job's config, writing ``.hydra/``, the launcher). Then the numba kernels:
 a fresh process's first trial with an empty kernel cache (compilation) and with a warm one (load).
 Then a smaller sweep with full outputs (``output.histories=all``, Rerun on): time and bytes per job.
 Last, Hydra's own floor: a Hydra app whose task returns at once, swept over as many jobs with both
@@ -71,6 +73,15 @@ def _first_trial_s(cache_dir: Path) -> float:
     return float(res.stdout.strip())
 
 
+def _summaries_equal(a: Path, b: Path) -> bool:
+    """Whether the sweeps in ``a`` and ``b`` have the same job folders (some), each with the same summary.parquet."""
+    import pyarrow.parquet as pq
+
+    jobs = sorted(p.parent.name for p in a.glob("*/summary.parquet"))
+    return bool(jobs) and jobs == sorted(p.parent.name for p in b.glob("*/summary.parquet")) and all(
+        pq.read_table(a / job / "summary.parquet").equals(pq.read_table(b / job / "summary.parquet")) for job in jobs)
+
+
 def _bytes(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
 
@@ -88,9 +99,13 @@ def sweep_bench(seeds: int = 32, full_seeds: int = 4) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         basic, basic_jobs = _sweep(tmp / "basic", seeds, *SUMMARY_ONLY)
+        flexilc, _ = _sweep(tmp / "flexilc", seeds, *SUMMARY_ONLY, "hydra/launcher=flexilc")
         joblib, joblib_jobs = _sweep(tmp / "joblib", seeds, *SUMMARY_ONLY, "hydra/launcher=joblib")
         in_flexilc = float(np.median([j["wall_time_s"] for j in basic_jobs]))
-        out.update(basic_s=round(basic, 2), joblib_s=round(joblib, 2), speedup=round(basic / joblib, 2),
+        out.update(basic_s=round(basic, 2), flexilc_s=round(flexilc, 2), flexilc_speedup=round(basic / flexilc, 2),
+                   flexilc_per_job_s=round(flexilc / jobs, 4),
+                   flexilc_summaries_equal=_summaries_equal(tmp / "basic", tmp / "flexilc"),
+                   joblib_s=round(joblib, 2), speedup=round(basic / joblib, 2),
                    basic_per_job_s=round(basic / jobs, 4), joblib_per_job_s=round(joblib / jobs, 4),
                    job_in_flexilc_median_s=round(in_flexilc, 4),
                    job_in_flexilc_median_s_joblib=round(float(np.median([j["wall_time_s"] for j in joblib_jobs])), 4),

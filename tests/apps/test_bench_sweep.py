@@ -24,6 +24,8 @@ def test_sweep_bench_figures_measure_what_they_name(tmp_path):
     out = json.loads(res.stdout)
     # --seeds 1: the four learners once each, 30 trials, and as many jobs again with full outputs
     assert (out["jobs"], out["full_jobs"], out["trials_per_job"], out["cpus"]) == (4, 4, 30, os.cpu_count())
+    # hydra/launcher=flexilc writes every job's summary as the basic launcher does
+    assert out["flexilc_summaries_equal"] is True and out["flexilc_s"] > 0
     # a job's time in flexilc (run.json, timed inside the job) is part of its wall time (timed by the bench)
     assert 0 < out["job_in_flexilc_median_s"] < out["basic_per_job_s"]
     assert 0 < out["job_in_flexilc_median_s_joblib"] and 0 < out["full_job_in_flexilc_median_s"] < out["full_per_job_s"]
