@@ -8,6 +8,7 @@ import pytest
 
 from flexilc.experiment.experiment import Experiment
 from tests.helpers.cli import cli
+from tests.helpers.measured_logs import issued_input
 
 
 def log_frame(t, q, v, dq=None, ddq=None):
@@ -32,8 +33,7 @@ def play_arm(capsys, tmp_path, overrides, trials=10, noise=None, rates=True, suf
     code, err = cli(capsys, "learn-step", "--state", state, "--out", v_file, *overrides, "output.rerun=false")
     assert code == 0, err
     for k in range(1, trials + 1):
-        v = pd.read_parquet(v_file) if suffix == ".parquet" else pd.read_csv(v_file)
-        v = v.sort_values(["k", "joint"]).v.to_numpy().reshape(-1, n)
+        v = issued_input(v_file, n)
         res = loop.simulate(x0, v)
         assert res.ok
         q, dq, ddq = res.x[:, :n], res.x[:, n:2 * n], res.ddq
@@ -171,7 +171,7 @@ def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
     assert code == 2 and "measured.resample=true" in err
     code, err = cli(capsys, *args, "--state", tmp_path / "b", "measured.resample=true")
     assert code == 0, err
-    v_2 = pd.read_parquet(tmp_path / "v.parquet").sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
+    v_2 = issued_input(tmp_path / "v.parquet", 2)
     assert len(v_2) == len(t) and np.abs(v_2).max() > 0
     # the next log at 2 ms holds every other sample of v_2: checked at its own times, it is the issued input
     log_frame(t[::2], q[::2], v_2[::2]).to_parquet(path)
@@ -206,8 +206,7 @@ def _session_at_trial_2(capsys, tmp_path):
     log_frame(loop.grid.t, res.x[:, :2], np.zeros((loop.grid.n_samples, 2))).to_parquet(log_1)
     code, err = cli(capsys, "learn-step", "--data", log_1, "--state", state, "--out", out, *SAFE)
     assert code == 0, err
-    v_2 = pd.read_parquet(out).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
-    return loop, state, out, log_1, v_2
+    return loop, state, out, log_1, issued_input(out, 2)
 
 
 def test_the_first_call_makes_the_state_and_says_so(capsys, tmp_path):
@@ -393,7 +392,7 @@ def test_under_torque_limits_the_next_input_is_clipped_to_the_logged_feedback_to
         frame.to_parquet(log := tmp_path / f"trial_1_{with_u}.parquet")
         code, err = cli(capsys, "learn-step", "--data", log, "--state", state, "--out", out, *limited)
         assert code == 0, err
-        v_2 = pd.read_parquet(out).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, 2)
+        v_2 = issued_input(out, 2)
         record = pd.read_json(out.with_suffix(".json"), typ="series")["limits"]
         if with_u:
             assert np.abs(res.u + v_2).max() <= 12.0 + 1e-9 and record["clipped"] > 0 and err == ""

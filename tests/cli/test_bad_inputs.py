@@ -5,6 +5,8 @@ installed console script in tests/cli/test_run.py.)
 """
 
 import json
+import shutil
+from pathlib import Path
 
 import pytest
 
@@ -94,159 +96,173 @@ def test_questionable_run_inputs_warn_in_one_line(capsys, tmp_path, overrides, l
     assert json.loads((tmp_path / "r" / "run.json").read_text())["warnings"] == [line.removeprefix("flexilc: warning: ")]
 
 
-def saved_run(capsys, tmp_path, name="run", *extra):
-    run = tmp_path / name
-    code, err = cli(capsys, "run", "trials=2", f"hydra.run.dir={run}", *extra)
-    assert code in (0, 3), err
+@pytest.fixture(scope="module")
+def saved_runs(tmp_path_factory):
+    """The folder of `flexilc run trials=2 EXTRA...` for a tuple EXTRA, run once per EXTRA and worker: most cases
+    read the same 2-trial run, or damage a copy of it."""
+    made, root = {}, tmp_path_factory.mktemp("saved")
+
+    def run(extra):
+        if extra not in made:
+            made[extra] = root / f"run_{len(made)}"
+            code, err = cli(None, "run", "trials=2", f"hydra.run.dir={made[extra]}", *extra)
+            assert code in (0, 3), err
+        return made[extra]
     return run
 
 
-def case_corrupt_parquet(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+@pytest.fixture
+def saved(saved_runs, tmp_path):
+    """``saved(name="run", *extra)``: a copy in ``tmp_path / name`` of the saved run of `flexilc run trials=2 EXTRA...`."""
+    return lambda name="run", *extra: Path(shutil.copytree(saved_runs(extra), tmp_path / name))
+
+
+def case_corrupt_parquet(saved, tmp_path):
+    run = saved()
     (run / "errors.parquet").write_bytes(b"PAR1 garbage")
     return ["figures", run], "errors.parquet is not readable Parquet"
 
 
-def case_foreign_parquet(capsys, tmp_path):
+def case_foreign_parquet(saved, tmp_path):
     import pandas as pd
-    run = saved_run(capsys, tmp_path)
+    run = saved()
     pd.DataFrame({"a": [1]}).to_parquet(run / "summary.parquet")
     return ["figures", run], "summary.parquet: column 'trial' is missing"
 
 
-def case_garbage_run_json(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_garbage_run_json(saved, tmp_path):
+    run = saved()
     (run / "run.json").write_text("{not json")
     return ["figures", run], "unreadable run.json"
 
 
-def case_foreign_run_json(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_foreign_run_json(saved, tmp_path):
+    run = saved()
     (run / "run.json").write_text(json.dumps([1, 2]))
     return ["figures", run], "not a flexilc run record"
 
 
-def case_figures_nothing_there(capsys, tmp_path):
+def case_figures_nothing_there(saved, tmp_path):
     (tmp_path / "empty").mkdir()
     return ["figures", tmp_path / "empty"], "no complete saved run"
 
 
-def case_figures_no_such_dir(capsys, tmp_path):
+def case_figures_no_such_dir(saved, tmp_path):
     return ["figures", tmp_path / "nope"], "no such directory"
 
 
-def case_figures_out_is_a_file(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_figures_out_is_a_file(saved, tmp_path):
+    run = saved()
     (tmp_path / "file").write_text("x")
     return ["figures", run, "--out", tmp_path / "file"], "File exists"
 
 
-def case_figures_diverged_in_trial_1(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path, "div", "feedback=paper_literal")
+def case_figures_diverged_in_trial_1(saved, tmp_path):
+    run = saved("div", "feedback=paper_literal")
     return ["figures", run], "diverged"
 
 
-def case_view_truncated(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_view_truncated(saved, tmp_path):
+    run = saved()
     data = (run / "run.rrd").read_bytes()
     (tmp_path / "cut.rrd").write_bytes(data[: len(data) // 2])
     return ["view", tmp_path / "cut.rrd"], "not a complete Rerun recording"
 
 
-def case_view_run_json(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_view_run_json(saved, tmp_path):
+    run = saved()
     return ["view", run / "run.json"], "not a Rerun recording"
 
 
-def case_view_incomplete_run(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_view_incomplete_run(saved, tmp_path):
+    run = saved()
     info = json.loads((run / "run.json").read_text())
     (run / "run.json").write_text(json.dumps({**info, "status": "running"}))
     return ["view", run], "status running"
 
 
-def case_view_no_recording(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path, "norrd", "output.rerun=false")
+def case_view_no_recording(saved, tmp_path):
+    run = saved("norrd", "output.rerun=false")
     return ["view", run], "no Rerun recording"
 
 
-def case_view_bad_tab(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_view_bad_tab(saved, tmp_path):
+    run = saved()
     return ["view", run, "--screenshot", tmp_path / "x.png", "--tab", "nope"], "unknown tab"
 
 
-def case_view_missing(capsys, tmp_path):
+def case_view_missing(saved, tmp_path):
     return ["view", tmp_path / "nope"], "no such file or directory"
 
 
-def case_bench_diverging(capsys, tmp_path):
+def case_bench_diverging(saved, tmp_path):
     return ["bench", "feedback=paper_literal"], "diverged"
 
 
-def case_bench_misspelt(capsys, tmp_path):
+def case_bench_misspelt(saved, tmp_path):
     return ["bench", "lerner=x"], "did you mean `learner`"
 
 
-def case_bench_bad_type(capsys, tmp_path):
+def case_bench_bad_type(saved, tmp_path):
     return ["bench", "sim.dt=abc"], "sim.dt"
 
 
-def case_analyze_memory(capsys, tmp_path):
+def case_analyze_memory(saved, tmp_path):
     return ["analyze", "learner=pd_q_first", "sim.dt=1e-4", f"hydra.run.dir={tmp_path / 'a'}"], "lifted Q-filter"
 
 
-def case_analyze_unknown_learner(capsys, tmp_path):
+def case_analyze_unknown_learner(saved, tmp_path):
     return ["analyze", "learner=fourth_order", f"hydra.run.dir={tmp_path / 'a'}"], "fourth_order"
 
 
-def case_analyze_diverging(capsys, tmp_path):
+def case_analyze_diverging(saved, tmp_path):
     return ["analyze", "feedback=paper_literal", f"hydra.run.dir={tmp_path / 'a'}"], "diverged"
 
 
-def case_reproduce_learner(capsys, tmp_path):
+def case_reproduce_learner(saved, tmp_path):
     return ["reproduce", "--out", tmp_path / "r", "learner=first_order"], "would change that"
 
 
-def case_reproduce_experiment(capsys, tmp_path):
+def case_reproduce_experiment(saved, tmp_path):
     return ["reproduce", "--out", tmp_path / "r", "experiment=sec6_1_nominal_pd_q_first"], "would change that"
 
 
-def case_reproduce_few_trials(capsys, tmp_path):
+def case_reproduce_few_trials(saved, tmp_path):
     return ["reproduce", "--out", tmp_path / "r", "trials=2"], "means nothing"
 
 
-def case_run_into_a_used_dir(capsys, tmp_path):
-    run = saved_run(capsys, tmp_path)
+def case_run_into_a_used_dir(saved, tmp_path):
+    run = saved()
     return ["run", "trials=3", f"hydra.run.dir={run}"], "holds another run"
 
 
-def case_learn_step_bad_out(capsys, tmp_path):
+def case_learn_step_bad_out(saved, tmp_path):
     return ["learn-step", "--state", tmp_path / "s", "--out", tmp_path / "v.xlsx"], "unknown format"
 
 
-def case_reproduce_summary_only(capsys, tmp_path):
+def case_reproduce_summary_only(saved, tmp_path):
     return ["reproduce", "--out", tmp_path / "r", "output.histories=summary"], "would drop them"
 
 
-def case_collect_not_a_sweep(capsys, tmp_path):
+def case_collect_not_a_sweep(saved, tmp_path):
     return ["collect", tmp_path], "is not a sweep directory"
 
 
-def case_collect_missing_dir(capsys, tmp_path):
+def case_collect_missing_dir(saved, tmp_path):
     return ["collect", tmp_path / "nope"], "no such directory"
 
 
-def case_sweep_with_a_bad_value_in_job_1(capsys, tmp_path):
+def case_sweep_with_a_bad_value_in_job_1(saved, tmp_path):
     return ["run", "-m", "trials=5,0", "output.rerun=false", f"hydra.sweep.dir={tmp_path / 's'}"], \
         "flexilc: error: job 1 (trials=0 output.rerun=False): trials must be ≥ 1, got 0"
 
 
-def case_sweep_with_a_step_in_ms(capsys, tmp_path):
+def case_sweep_with_a_step_in_ms(saved, tmp_path):
     return ["run", "-m", "sim.dt=0.001,1", "output.rerun=false", f"hydra.sweep.dir={tmp_path / 's'}"], \
         "did you mean 0.001?"
 
 
-def case_tune_unknown_study(capsys, tmp_path):
+def case_tune_unknown_study(saved, tmp_path):
     return ["tune", "pd_q_frist_disturbance"], "no tuning study 'pd_q_frist_disturbance'"
 
 
@@ -254,8 +270,8 @@ OTHER = [f for name, f in sorted(globals().items()) if name.startswith("case_")]
 
 
 @pytest.mark.parametrize("case", OTHER, ids=[f.__name__[5:] for f in OTHER])
-def test_bad_inputs_to_other_commands(capsys, tmp_path, case):
-    args, words = case(capsys, tmp_path)
+def test_bad_inputs_to_other_commands(capsys, tmp_path, saved, case):
+    args, words = case(saved, tmp_path)
     code, err = cli(capsys, *args)
     lines = err.strip().splitlines()
     expected = 3 if words == "diverged" else 2

@@ -15,6 +15,14 @@ def write_log(path, t, signals: dict) -> None:
     frame.to_parquet(path) if str(path).endswith(".parquet") else frame.to_csv(path, index=False, float_format="%.17g")
 
 
+def issued_input(path, n: int) -> np.ndarray:
+    """The input learn-step wrote to ``path`` (Parquet or CSV by the suffix, rows ``k``, ``joint``, ``v``), shape
+    (N, n), N·m, as a writable array: pandas hands out a read-only one, for which numba would compile the
+    trial kernel again (a second signature, about 14 s on a cold cache)."""
+    frame = pd.read_parquet(path) if str(path).endswith(".parquet") else pd.read_csv(path)
+    return frame.sort_values(["k", "joint"]).v.to_numpy(copy=True).reshape(-1, n)
+
+
 def true_loop(exp, **plant_changes):
     """``exp``'s nominal closed loop (its feedback and feed-forward) around the plant with ``plant_changes``
     (field -> value, e.g. ``K=(700.0, 700.0)``): the "true" arm."""

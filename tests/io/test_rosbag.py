@@ -15,6 +15,7 @@ from flexilc.experiment.experiment import Experiment
 from flexilc.io.rosbag import read_bag
 from tests.apps.test_learn_step import log_frame
 from tests.helpers.cli import cli
+from tests.helpers.measured_logs import issued_input
 
 STORE = get_typestore(Stores.ROS2_HUMBLE)
 JS, HEADER, TIME = (STORE.types[t] for t in ("sensor_msgs/msg/JointState", "std_msgs/msg/Header",
@@ -63,7 +64,7 @@ def trial(tmp_path_factory):
     res = loop.simulate(x0, np.zeros((grid.n_samples, n)))
     log_frame(grid.t, res.x[:, :n], np.zeros((grid.n_samples, n)), res.x[:, n:2 * n]).to_parquet(tmp / "trial_1.parquet")
     learn_step(exp, state, tmp / "trial_1.parquet", v_file, measured)
-    v = pd.read_parquet(v_file).sort_values(["k", "joint"]).v.to_numpy().reshape(-1, n)
+    v = issued_input(v_file, n)
     res = loop.simulate(x0, v)
     assert res.ok and np.abs(v).max() > 0.1
     q, dq, ddq, u = res.x[:, :n], res.x[:, n:2 * n], res.ddq, res.u
