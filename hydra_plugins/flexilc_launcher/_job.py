@@ -192,7 +192,7 @@ class JobRunner:
         return self._sets[choices]
 
     def add(self, sets: dict[tuple, ChoiceSet]) -> None:
-        """Take the ``sets`` of choices another process composed for this sweep (none composed here yet)."""
+        """Take the ``sets`` (choices: :class:`ChoiceSet`) the launching process composed for this sweep."""
         self._sets.update(sets)
 
     def _job(self, idx: int, overrides: list[str]) -> tuple[ChoiceSet, DictConfig, DictConfig, list[Override]]:

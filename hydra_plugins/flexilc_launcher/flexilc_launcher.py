@@ -42,6 +42,7 @@ from pathlib import Path
 
 from hydra.core.singleton import Singleton
 from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
+from hydra.errors import HydraException
 from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
 from omegaconf import DictConfig
@@ -184,7 +185,7 @@ class _Workers:
             blob = pickle.dumps(sets)
             starting.join()
             if len(self.processes) < n:
-                raise RuntimeError("hydra/launcher=flexilc: the workers did not start")
+                raise HydraException("hydra/launcher=flexilc: the workers did not start")
         except BaseException:
             starting.join()
             self.kill()
@@ -226,7 +227,10 @@ class _Workers:
                     try:
                         idx, ok, value = _received(pipe)
                     except EOFError:
-                        raise RuntimeError(f"hydra/launcher=flexilc: a worker ended while on job {busy[pipe]}") from None
+                        process = self.processes[self.pipes.index(pipe)]
+                        process.join()
+                        raise HydraException(f"hydra/launcher=flexilc: a worker ended (exit code {process.exitcode}) "
+                                             f"while on job {busy[pipe]}") from None
                     del busy[pipe]
                     if not ok:
                         failed = (idx, value) if failed is None or idx < failed[0] else failed

@@ -138,3 +138,31 @@ def test_sigterm_ends_a_sweep_on_the_workers_with_every_job_interrupted_or_done(
     assert len(infos) == 4 and {i["status"] for i in infos} == {"interrupted"}
     assert sorted(i["trials_completed"] > 0 for i in infos) == [False, False, True, True]
     assert {i["signal"] for i in infos} == {"SIGTERM"}
+
+
+
+def stat(pid: int) -> list[str] | None:
+    """The fields of /proc/<pid>/stat after the command name (state, parent, …); None for no such process."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+
+
+def children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid``."""
+    return [int(e) for e in os.listdir("/proc") if e.isdigit() and (stat(int(e)) or [None, None])[1] == str(pid)]
+
+
+@pytest.mark.e2e  # a sweep through the launcher's worker processes, one of them killed
+def test_a_killed_worker_ends_the_sweep_with_one_line_and_no_process_left(tmp_path):
+    proc = start("-m", "hydra/launcher=flexilc", "hydra.launcher.n_jobs=2", "learner=pd_q_first", "trials=2000",
+                 "seed=0,1,2,3", *QUIET, f"hydra.sweep.dir={tmp_path}")
+    wait_for(lambda: sum(status(p) == "running" for p in tmp_path.glob("*_*")) == 2)
+    workers = [w for server in children(proc.pid) for w in children(server)]  # the fork server's children
+    assert len(workers) == 2
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 2 and "flexilc: error: hydra/launcher=flexilc: a worker ended (exit code -9) while on job" in err
+    assert all(stat(w) is None or stat(w)[0] == "Z" for w in workers)  # the other one killed too
