@@ -141,6 +141,19 @@ class ChoiceSet:
         self.config, self.task = flexilc_sweeper.JobConfigs(composed), flexilc_sweeper.JobConfigs(task)
         self.config_yaml, self.hydra_yaml = YamlSnapshot(task), YamlSnapshot(self.view, split=JOB_KEYS)
         self.dirname = composed.hydra.job.config.override_dirname
+        self._sweep_dir: str | None = None
+
+    @property
+    def sweep_dir(self) -> str:
+        """``hydra.sweep.dir`` of these choices, resolved as a job's run reads it."""
+        if self._sweep_dir is None:
+            instance = HydraConfig.instance()
+            orig_hydra_cfg, instance.cfg = instance.cfg, self.view
+            try:
+                self._sweep_dir = str(self.view.hydra.sweep.dir)
+            finally:
+                instance.cfg = orig_hydra_cfg
+        return self._sweep_dir
 
     def job(self, idx: int, values: list[Override], app: list[Override]) -> tuple[DictConfig, DictConfig]:
         """Job ``idx``'s config and its task's config: its plain ``values`` applied, and its ``hydra``
@@ -204,20 +217,17 @@ class JobRunner:
     def check(self, idx: int, overrides: list[str]) -> bool:
         """flexilc's check of job ``idx``, raising its ConfigError: the job's experiment built and kept for
         its run in this process (:func:`flexilc.cli.run_job.build_job`; True), or beyond :data:`KEEP` kept
-        jobs, :func:`flexilc.cli.run_job.check_job` (False)."""
+        jobs, :func:`flexilc.cli.run_job.check_job` (False). Only the task's config is made (its run makes
+        the job's ``hydra`` node); the sweep directory is that of the job's choices."""
         from flexilc.cli.run_job import build_job, check_job, sweep_jobs
 
-        cs, cfg, task, _ = self._job(idx, overrides)
-        instance = HydraConfig.instance()
-        orig_hydra_cfg, instance.cfg = instance.cfg, cs.view
-        try:
-            sweep_dir = str(OmegaConf.select(cfg, "hydra.sweep.dir"))
-        finally:
-            instance.cfg = orig_hydra_cfg
-        if len(sweep_jobs(sweep_dir).built) >= KEEP:
+        _, choices, values = self.composer.split(overrides)
+        cs = self.choice_set(choices)
+        task = cs.task.job(values)
+        if len(sweep_jobs(cs.sweep_dir).built) >= KEEP:
             check_job(task, self._checks)
             return False
-        build_job(task, sweep_dir, idx)
+        build_job(task, cs.sweep_dir, idx)
         return True
 
     def run(self, idx: int, overrides: list[str]) -> JobReturn:

@@ -111,6 +111,22 @@ def test_a_job_only_the_build_refuses_stops_the_sweep_on_the_workers_before_any_
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
 
 
+def test_the_check_builds_each_job_once_and_its_run_builds_nothing_again(tmp_path, capsys, monkeypatch):
+    """In the launching process (n_jobs=1): one build per job, made by the check (before any job has started)
+    and kept for the run."""
+    from flexilc.experiment.experiment import Experiment
+    started, real = [], Experiment.from_config.__func__
+
+    def from_config(cls, cfg, cache=None):
+        started.append(len(list(tmp_path.glob("*/run.json"))))  # the jobs started when this build is made
+        return real(cls, cfg, cache)
+    monkeypatch.setattr(Experiment, "from_config", classmethod(from_config))
+    code, err = cli(capsys, "run", "-m", "hydra/launcher=flexilc", "hydra.launcher.n_jobs=1", "learner=first_order",
+                    "seed=0,1,2", "trials=2", *QUIET, f"hydra.sweep.dir={tmp_path}")
+    assert code == 0 and "3 jobs: 3 complete" in err, err
+    assert started == [0, 0, 0]
+
+
 @pytest.mark.e2e  # sweeps through the launcher's worker processes
 @pytest.mark.parametrize("bad", [["learner=first_order", "learner.ordr=1,2"], ["seed=0,1,x"]])
 def test_a_bad_key_or_value_stops_the_sweep_on_the_workers_with_the_basic_launchers_line(tmp_path, capsys, bad):
