@@ -4,18 +4,22 @@ import numpy as np
 import pytest
 
 from flexilc.experiment.experiment import Experiment
-from tests.helpers.groups import MODULE_GROUPS
+from tests.helpers.groups import BENCH
+
+MODULE_MARKS = {"tests/apps/test_bench.py": (BENCH, pytest.mark.e2e)}
+"""Marks given to every test of a module (path from the repository root) here rather than in the module:
+``flexilc bench``'s tests, whose module fixture runs the whole command once (its start-up figures in child
+processes), on one worker."""
 
 
 def pytest_collection_modifyitems(config, items):
-    """The tests of a module of :data:`tests.helpers.groups.MODULE_GROUPS` join its xdist group. Long work first,
+    """The tests of a module of :data:`MODULE_MARKS` get its marks. Long work first,
     so that no worker is left alone with it at the end: the xdist groups (one worker compiles their kernel and runs
-    them, tests/helpers/groups.py), then the end-to-end tests (child processes, sweeps, the browser), then the rest,
+    them, tests/helpers/groups.py), then the end-to-end tests (commands, child processes, sweeps, the browser), then the rest,
     each in collection order. pytest-xdist hands the tests out in this order."""
     for item in items:
-        group = MODULE_GROUPS.get(item.path.relative_to(config.rootpath).as_posix())
-        if group is not None:
-            item.add_marker(group)
+        for mark in MODULE_MARKS.get(item.path.relative_to(config.rootpath).as_posix(), ()):
+            item.add_marker(mark)
     items.sort(key=lambda item: 0 if item.get_closest_marker("xdist_group") else 1 if item.get_closest_marker("e2e") else 2)
 
 

@@ -10,6 +10,8 @@ import sys
 import numba
 import pytest
 
+pytestmark = pytest.mark.e2e  # child processes, each with its own NUMBA_CACHE_DIR
+
 KERNEL = '''
 from flexilc.jit import njit_cached
 

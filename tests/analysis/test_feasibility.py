@@ -79,6 +79,7 @@ def test_the_torque_found_drives_the_open_loop_arm_along_the_reference():
     assert res.ok and np.abs(res.x[:, :2] - q).max() < 1e-5  # 1.0e-6 rad measured; 2.7e-3 rad with u held from the step start
 
 
+@pytest.mark.e2e  # flexilc analyze and run through their entry point
 @PAPER_ARM_JACOBIANS
 def test_twice_the_paper_speed_under_30_Nm_is_reported_by_analyze_and_at_the_start_of_run(capsys, tmp_path):
     """Must-show 5: reference.omega=2.52 reference.t_end=1.25 plant.u_max=[30]: one warning line naming the joints,

@@ -59,6 +59,7 @@ def test_the_printed_eq_26_is_unstable_at_the_poles_its_yaml_documents():
     assert "leaves the admissible set" in check["warning"]
 
 
+@pytest.mark.e2e  # flexilc learn-step through its entry point
 def test_learn_step_says_it_before_trial_1(capsys, tmp_path):
     code, err = cli(capsys, "learn-step", "--state", tmp_path / "s", "--out", tmp_path / "v1.csv", *ARM)
     assert code == 0 and err.strip().splitlines() == [f"flexilc: warning: {LINE}"], err

@@ -70,6 +70,7 @@ def test_bad_design_values_are_refused(bandwidth_hz, damping, words):
     ("feedback.bandwidth_hz=-2", "feedback.bandwidth_hz must be a number > 0 Hz, got -2.0"),
     ("feedback.damping=0", "feedback.damping must be a number > 0, got 0.0"),
 ])
+@pytest.mark.e2e  # flexilc run through its entry point
 def test_bad_design_values_exit_2_in_one_line(capsys, tmp_path, override, words):
     code, err = cli(capsys, "run", "feedback=designed", override, f"hydra.run.dir={tmp_path / 'r'}")
     lines = err.strip().splitlines()

@@ -123,6 +123,7 @@ class KeepOutput:
         return captured
 
 
+@pytest.mark.e2e  # flexilc analyze through its entry point
 @PAPER_ARM_JACOBIANS
 def test_analyze_writes_the_map_its_figure_and_its_line(capsys, tmp_path):
     kept = KeepOutput(capsys)
@@ -141,6 +142,7 @@ def test_analyze_writes_the_map_its_figure_and_its_line(capsys, tmp_path):
     ("analyze.robustness.factors=[0,2]", "analyze.robustness.factors must all be > 0 (× the nominal value), got [0.0, 2.0]"),
     ("analyze.robustness.params=[K,X]", "analyze.robustness: unknown plant parameter 'X'"),
     ("analyze.robustness.pair=[K]", "analyze.robustness.pair must be empty or two different parameters")])
+@pytest.mark.e2e  # flexilc analyze through its entry point
 def test_bad_grid_values_exit_2_with_one_line(capsys, tmp_path, override, words):
     code, err = cli(capsys, "analyze", SHORT, "analyze.robustness.enabled=true", override, f"hydra.run.dir={tmp_path}")
     lines = [line for line in err.strip().splitlines() if not line.startswith("flexilc: warning:")]

@@ -6,12 +6,13 @@ import pytest
 from tests.helpers.cli import cli_result, start
 from tests.helpers.runs import status, wait_for
 
+pytestmark = pytest.mark.e2e  # real sweeps (one in a child process, killed) and flexilc collect through its entry point
+
 
 def collect(*args):
     return cli_result(None, "collect", *args)
 
 
-@pytest.mark.e2e  # a real sweep in a child process, killed
 def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path):
     sweep = tmp_path / "sweep"
     proc = start("-m", "learner=pd_q_first", "trials=3,2000,3", "output.rerun=false", "output.progress=never",

@@ -73,6 +73,7 @@ def test_chain_masses_scale_their_inertia():
         check_preset({"model": "urdf", "robot": "ur5"}, params)  # a URDF's masses are its file's
 
 
+@pytest.mark.e2e  # flexilc identify through its entry point
 def test_refusals_are_one_line(capsys, tmp_path, short):
     """Exit 2 with one line: a trial at rest (nothing identifiable), a parameter the plant does not have, a signal
     the log does not measure, a log at another period, a log with NaN, a log shorter than the horizon."""

@@ -10,6 +10,8 @@ from flexilc.experiment.experiment import Experiment
 from tests.helpers.cli import cli
 from tests.helpers.measured_logs import issued_input
 
+e2e = pytest.mark.e2e  # learn-step (and run, figures, view) through the entry point, a session of commands
+
 
 def log_frame(t, q, v, dq=None, ddq=None):
     N, n = q.shape
@@ -61,6 +63,7 @@ def max_e_q(errors):
 
 @pytest.mark.parametrize("overrides", [["learner=third_order", "scenario=initial_error"],
                                        ["learner=pd_q_first", "scenario=nominal"]])
+@e2e
 def test_round_trip_through_files_equals_flexilc_run_bit_for_bit(capsys, tmp_path, overrides):
     measured, state = play_arm(capsys, tmp_path, overrides, suffix=".parquet" if "pd_q_first" in overrides[0] else ".csv")
     simulated = flexilc_run(capsys, tmp_path, overrides)
@@ -70,6 +73,7 @@ def test_round_trip_through_files_equals_flexilc_run_bit_for_bit(capsys, tmp_pat
     assert code == 0, err
 
 
+@e2e
 def test_round_trip_with_measurement_noise_stays_within_its_effect(capsys, tmp_path):
     overrides = ["learner=pd_q_first", "scenario=disturbance"]
     noise = (1e-4, 1e-3, 1e-1)  # conf/scenario/disturbance.yaml
@@ -83,6 +87,7 @@ def test_round_trip_with_measurement_noise_stays_within_its_effect(capsys, tmp_p
     assert a[-1] < 0.1 * a[0]
 
 
+@e2e
 def test_without_dq_and_ddq_in_the_log_the_learner_still_converges(capsys, tmp_path):
     overrides = ["learner=pd_q_first", "scenario=nominal"]
     measured, state = play_arm(capsys, tmp_path, overrides, rates=False)
@@ -149,6 +154,7 @@ EXPECTED = {"wrong_period": "sampling period", "gap": "gap", "non_monotonic": "d
             "corrupt": "not a readable parquet", "unknown_suffix": "unknown format", "no_such_file": "no such file"}
 
 
+@e2e
 def test_bad_measured_files_give_exit_2_and_one_line(capsys, tmp_path):
     cases = _bad_files(tmp_path)
     assert len(cases) == len(EXPECTED) >= 10
@@ -160,6 +166,7 @@ def test_bad_measured_files_give_exit_2_and_one_line(capsys, tmp_path):
         assert EXPECTED[name] in lines[0] and str(path.name) in lines[0] and "Traceback" not in err, (name, lines[0])
 
 
+@e2e
 def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
     t, q, v = good_log()
     coarse = log_frame(t[::2], q[::2], v[::2])
@@ -180,6 +187,7 @@ def test_a_log_at_another_rate_is_resampled_when_asked(capsys, tmp_path):
     assert code == 0, err
 
 
+@e2e
 def test_a_state_is_refused_by_another_learner(capsys, tmp_path):
     t, q, v = good_log()
     path = tmp_path / "trial.parquet"
@@ -209,6 +217,7 @@ def _session_at_trial_2(capsys, tmp_path):
     return loop, state, out, log_1, issued_input(out, 2)
 
 
+@e2e
 def test_the_first_call_makes_the_state_and_says_so(capsys, tmp_path):
     from flexilc.cli.app import main
 
@@ -229,6 +238,7 @@ def test_the_first_call_makes_the_state_and_says_so(capsys, tmp_path):
     assert record["next_trial"] == 1 and record["created"]
 
 
+@e2e
 def test_data_on_a_state_that_does_not_exist_is_refused_without_new(capsys, tmp_path):
     t, q, v = good_log()
     log = tmp_path / "trial.parquet"
@@ -253,6 +263,7 @@ def _recorded_trials(rrd):
                    if str(c.entity_path).startswith("/trials/e_q/joint_1/")})
 
 
+@e2e
 def test_a_step_writes_no_recording_and_view_makes_it_from_the_measured_trials(capsys, tmp_path):
     """A step leaves run.rrd alone (no Rerun import, no rewrite of every trial); `flexilc view STATE` makes it
     from the measured trials, keeps it while the state does not change, and makes it again after a step."""
@@ -295,6 +306,7 @@ def test_a_step_does_not_import_rerun_or_matplotlib(capsys, tmp_path):
     assert "trial 2 measured" in done.stdout and done.stdout.strip().endswith("[]"), done.stdout
 
 
+@e2e
 def test_a_step_with_the_same_overrides_reuses_the_states_config_and_other_overrides_compose(capsys, tmp_path,
                                                                                            monkeypatch):
     import flexilc.config.compose as compose
@@ -320,6 +332,7 @@ def test_a_step_with_the_same_overrides_reuses_the_states_config_and_other_overr
     assert sorted(pd.read_parquet(state / "errors.parquet").trial.unique()) == [1, 2, 3]
 
 
+@e2e
 def test_view_of_a_state_without_a_measured_trial_says_so(capsys, tmp_path):
     state, out = tmp_path / "state", tmp_path / "v.parquet"
     assert cli(capsys, "learn-step", "--state", state, "--out", out, *SAFE)[0] == 0
@@ -327,6 +340,7 @@ def test_view_of_a_state_without_a_measured_trial_says_so(capsys, tmp_path):
     assert code == 2 and "no measured trial yet" in err and len(err.strip().splitlines()) == 1, err
 
 
+@e2e
 def test_the_same_log_twice_is_refused(capsys, tmp_path):
     _, state, out, log_1, _ = _session_at_trial_2(capsys, tmp_path)
     code, err = cli(capsys, "learn-step", "--data", log_1, "--state", state, "--out", out, *SAFE)
@@ -336,6 +350,7 @@ def test_the_same_log_twice_is_refused(capsys, tmp_path):
         assert int(issued["trial"]) == 2, "a refused log leaves the state as it was"
 
 
+@e2e
 def test_a_log_whose_v_is_not_the_issued_input_is_refused_and_one_within_v_tol_is_accepted(capsys, tmp_path):
     loop, state, out, _, v_2 = _session_at_trial_2(capsys, tmp_path)
     t = loop.grid.t
@@ -366,6 +381,7 @@ def test_joint_names_default_to_the_plants_and_are_checked():
                                                    "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
 
 
+@e2e
 def test_a_directory_that_is_not_a_session_is_refused_and_an_older_state_says_so(capsys, tmp_path):
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "notes.txt").write_text("mine")
@@ -377,6 +393,7 @@ def test_a_directory_that_is_not_a_session_is_refused_and_an_older_state_says_so
     assert (tmp_path / "other" / "notes.txt").read_text() == "mine" and not (tmp_path / "v.parquet").exists()
 
 
+@e2e
 def test_under_torque_limits_the_next_input_is_clipped_to_the_logged_feedback_torque(capsys, tmp_path):
     """The driver's rule on a real arm: with plant.u_max, pd_q_first's v_2 is clipped so that the commanded torque
     predicted from the log, (u_1 − v_1) + v_2, stays within ±u_max; a log without u says it cannot clip."""

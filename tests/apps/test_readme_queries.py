@@ -4,8 +4,11 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.helpers.cli import cli_result
+
+pytestmark = pytest.mark.e2e  # a real sweep and flexilc collect through their entry point
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 

@@ -18,6 +18,7 @@ from tests.helpers.cli import cli_result
 NAME = "pd_q_first_disturbance"
 
 
+@pytest.mark.e2e  # the preset run through flexilc run's entry point
 def test_a_study_resumes_and_its_preset_reproduces_the_best_run(capsys, tmp_path):
     """A real study, then its preset run through the CLI."""
     storage = f"sqlite:///{tmp_path / 'study.db'}"
@@ -56,6 +57,7 @@ def one_by_one(trial, spec) -> float:
     return worst
 
 
+@pytest.mark.e2e  # two real studies, flexilc tune's (batched) and Optuna's optimize() one run at a time
 def test_the_batched_study_is_the_one_by_one_study(tmp_path, monkeypatch):
     """Its start-up runs as one batch, its sets composed once: every trial's parameters and value, and so the best,
     are those of Optuna's optimize() on the one-by-one objective for the same sampler seed, a resumed session

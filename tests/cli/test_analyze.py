@@ -7,6 +7,8 @@ import pytest
 from tests.helpers.cli import cli_result
 from tests.helpers.groups import PAPER_ARM_JACOBIANS
 
+pytestmark = pytest.mark.e2e  # flexilc analyze through its entry point
+
 
 @pytest.mark.parametrize("learner,verdict,scenario,progress", [
     ("first_order", "does not converge", "nominal", "auto"),

@@ -11,6 +11,8 @@ from omegaconf import OmegaConf
 from tests.helpers.cli import cli_result
 from tests.helpers.groups import CHAIN_JACOBIANS
 
+pytestmark = pytest.mark.e2e  # flexilc run and analyze through their entry point
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

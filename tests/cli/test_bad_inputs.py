@@ -12,6 +12,8 @@ import pytest
 
 from tests.helpers.cli import cli
 
+pytestmark = pytest.mark.e2e  # each case runs a flexilc command through its entry point (Typer and Hydra)
+
 RUN = [  # (overrides, words the one line must contain)
     (["lerner=third_order"], "did you mean `learner`"),
     (["learner.ordr=3"], "did you mean `learner.order`"),

@@ -1,9 +1,12 @@
 """`flexilc run` with a bad reference table or waypoint list: exit 2 and one line on stderr."""
 
 import numpy as np
+import pytest
 
 from tests.helpers.cli import cli_result
 from tests.helpers.motion import write_table
+
+pytestmark = pytest.mark.e2e  # flexilc run through its entry point
 
 
 def test_a_table_with_a_repeated_time_and_a_single_waypoint_exit_2_with_one_line(capsys, tmp_path):

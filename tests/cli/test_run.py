@@ -1,5 +1,6 @@
-"""`flexilc run` end to end through real Typer and Hydra: in this process (:func:`tests.helpers.cli.cli_result`),
-and, where the child process is the point (the installed console script, concurrent runs), as one (marked e2e)."""
+"""`flexilc run` end to end through real Typer and Hydra (marked e2e): in this process (:func:`tests.helpers.cli.cli_result`),
+and, where the child process is the point (the installed console script, concurrent runs), as one; and the closing
+lines it prints."""
 
 import json
 import subprocess
@@ -11,7 +12,7 @@ import pytest
 
 from tests.helpers.cli import cli_result
 
-e2e = pytest.mark.e2e  # the installed console script in a child process
+e2e = pytest.mark.e2e  # through the entry point, in this process or as the installed console script in a child process
 
 
 def flexilc(*args, cwd=None):
@@ -52,6 +53,7 @@ def closing(res):
     return [line for line in res.stdout.splitlines() if not line.startswith("[")]  # without Hydra's log lines
 
 
+@e2e
 def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(capsys, tmp_path):
     """The paper's law on the default arm: max|e_q| grows from trial 1; the closing lines say so, per joint
     with the ratio (as summary.parquet has it), point to the README section that explains it and to a
@@ -78,6 +80,7 @@ def test_a_run_ends_saying_how_the_error_went_why_and_where_to_look(capsys, tmp_
     assert figures.returncode == 0 and (out / "figures").is_dir(), figures.stderr
 
 
+@e2e
 def test_a_falling_error_is_said_so_and_quiet_keeps_one_line(capsys, tmp_path):
     res = cli_result(capsys, "run", "learner=pd_q_first", "trials=3", "output.rerun=false", f"hydra.run.dir={tmp_path / 'a'}")
     assert res.returncode == 0, res.stderr
@@ -104,6 +107,7 @@ def test_the_verdict_names_the_joints_that_grew():
                    "joint 2 0.3 rad", "  look at it: flexilc figures D, flexilc view D"]
 
 
+@e2e
 def test_paper_literal_feedback_diverges_with_status_3(capsys, tmp_path):
     out = tmp_path / "div"
     res = cli_result(capsys, "run", "feedback=paper_literal", f"hydra.run.dir={out}")
@@ -115,6 +119,7 @@ def test_paper_literal_feedback_diverges_with_status_3(capsys, tmp_path):
     assert info["trials_completed"] == 0
 
 
+@e2e
 def test_cfg_job_prints_the_config_without_running(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = cli_result(capsys, "run", "--cfg", "job", "learner=first_order")
@@ -122,6 +127,7 @@ def test_cfg_job_prints_the_config_without_running(capsys, tmp_path, monkeypatch
     assert not (tmp_path / "outputs").exists()
 
 
+@e2e
 def test_default_run_lands_in_outputs(capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     res = cli_result(capsys, "run", "trials=1", "output.rerun=false")
@@ -142,6 +148,7 @@ def test_two_runs_started_together_get_their_own_folders(tmp_path):
     assert sorted(len(pd.read_parquet(r / "summary.parquet")) for r in runs) == [2, 4]  # 1 and 2 trials x 2 joints
 
 
+@e2e
 def test_multirun_writes_six_result_sets(capsys, tmp_path):
     sweep = tmp_path / "sweep"
     res = cli_result(capsys, "run", "-m", "learner=first_order,third_order", "scenario=nominal,initial_error,disturbance",
@@ -159,6 +166,7 @@ def test_multirun_writes_six_result_sets(capsys, tmp_path):
     assert len(closing(res)) == 6 and all(" trials complete, max|e_q| at trial 2 = " in line for line in closing(res))
 
 
+@e2e
 def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(capsys, tmp_path):
     """Order 6 at 0.4 Hz had a (b, a) pole of modulus 1.0017; in second-order sections it is a sound filter."""
     res = cli_result(capsys, "run", "learner=pd_q_first", "learner.q_filter.order=6", "learner.q_filter.cutoff_hz=0.4",
@@ -169,12 +177,14 @@ def test_a_q_filter_that_was_unstable_in_transfer_function_form_now_runs(capsys,
     assert np.isfinite(peak).all() and peak.iloc[-1] < peak.iloc[0]
 
 
+@e2e
 def test_bench_on_a_diverging_loop_exits_3_not_nan(capsys):
     res = cli_result(capsys, "bench", "--repeats", "5", "feedback=paper_literal")
     assert res.returncode == 3 and res.stdout == "" and "diverged" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
 
 
+@e2e
 def test_eq9_violation_is_a_warning_in_stderr_and_run_json(capsys, tmp_path):
     out = tmp_path / "eq9"
     res = cli_result(capsys, "run", "learner=first_order", "learner.A=[0.95]", "trials=2", "output.rerun=false",
@@ -184,6 +194,7 @@ def test_eq9_violation_is_a_warning_in_stderr_and_run_json(capsys, tmp_path):
     assert "eq. 9" in json.loads((out / "run.json").read_text())["warnings"][0]
 
 
+@e2e
 def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(capsys, tmp_path):
     """20 trials with noise cross a row-group boundary (16 trials); both files read back equal, bit for bit."""
     for name in ("a", "b"):
@@ -196,6 +207,7 @@ def test_same_config_and_seed_give_bit_identical_parquet_under_streaming(capsys,
     assert pd.read_parquet(tmp_path / "a" / "errors.parquet").trial.nunique() == 20
 
 
+@e2e
 @pytest.mark.parametrize("level,errors_figure", [("summary", False), ("last", True)])
 def test_figures_follow_the_output_level(capsys, tmp_path, level, errors_figure):
     run = tmp_path / "run"

@@ -1,9 +1,12 @@
 """The job behind `flexilc run`: a sweep's jobs share one build of what does not change between them."""
 
 import pyarrow.parquet as pq
+import pytest
 
 import flexilc.config.build as build
 from tests.helpers.cli import cli_result
+
+pytestmark = pytest.mark.e2e  # real sweeps through flexilc run
 
 
 def test_a_sweep_over_seeds_builds_its_loops_once_and_writes_what_separate_runs_write(capsys, tmp_path, monkeypatch):

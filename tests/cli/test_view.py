@@ -58,6 +58,7 @@ def test_the_viewer_of_flexilcs_environment_is_used_when_its_bin_is_not_on_path(
     assert res.returncode == 0 and "no display here" in res.stdout, res.stderr
 
 
+@pytest.mark.e2e  # flexilc view through its entry point
 def test_view_refuses_a_path_without_recordings(capsys, tmp_path):
     res = cli_result(capsys, "view", tmp_path)
     assert res.returncode == 2 and "no Rerun recording" in res.stderr and len(res.stderr.strip().splitlines()) == 1

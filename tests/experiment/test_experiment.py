@@ -20,6 +20,7 @@ def readme_python_example() -> str:
     return re.search(r"```python\n(.*?)```", section, re.S).group(1)
 
 
+@pytest.mark.e2e  # flexilc run through its entry point
 @PAPER_ARM_JACOBIANS
 def test_readme_python_example_equals_the_cli(capsys, tmp_path, monkeypatch):
     code = readme_python_example()

@@ -3,8 +3,12 @@ everything known (the wall time included); only a failure after that writes it o
 
 import json
 
+import pytest
+
 from tests.helpers.cli import cli
 from tests.helpers.records import run_json_writes
+
+pytestmark = pytest.mark.e2e  # flexilc run through its entry point
 
 QUIET = ("output.rerun=false", "output.progress=never")
 

@@ -53,6 +53,7 @@ class FullDisk:
         pass
 
 
+@pytest.mark.e2e  # flexilc run through its entry point
 def test_a_sink_from_outside_writes_its_csv_beside_the_parquet_files(tmp_path, capsys):
     code, err = cli(capsys, "run", "trials=3", *QUIET, f"+output.sinks.csv._target_={HERE}.CsvSummary",
                     f"hydra.run.dir={tmp_path}")
@@ -65,6 +66,7 @@ def test_a_sink_from_outside_writes_its_csv_beside_the_parquet_files(tmp_path, c
     assert (tmp_path / "summary.csv").read_text().startswith("# third_order/nominal\n")
 
 
+@pytest.mark.e2e  # flexilc run through its entry point
 def test_a_sink_that_fails_mid_run_drops_every_partial_file_and_run_json_says_failed(tmp_path, capsys, monkeypatch):
     writes = run_json_writes(monkeypatch)
     code, err = cli(capsys, "run", "trials=3", *QUIET, f"+output.sinks.full._target_={HERE}.FullDisk",
@@ -83,6 +85,7 @@ def test_a_sink_that_fails_mid_run_drops_every_partial_file_and_run_json_says_fa
                                      "argument 'gzip'"),
     ("output.sinks.parquet=3", "output.sinks.parquet must name a class with _target_, got 3"),
 ])
+@pytest.mark.e2e  # flexilc run through its entry point
 def test_a_sink_that_cannot_be_built_is_one_line_naming_it(tmp_path, capsys, override, named):
     code, err = cli(capsys, "run", "trials=2", *QUIET, override, f"hydra.run.dir={tmp_path}")
     assert code == 2 and err.strip().splitlines() == [f"flexilc: error: {named}"]

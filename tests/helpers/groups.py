@@ -20,6 +20,3 @@ BENCH = pytest.mark.xdist_group("bench")
 """``flexilc bench``'s tests: the module fixture of ``tests/apps/test_bench.py`` runs the whole command once (about
 20 s: the table reference's kernel, the chain's, the C twin, the batch), for the tests that read what it printed,
 on one worker instead of on both."""
-
-MODULE_GROUPS = {"tests/apps/test_bench.py": BENCH}
-"""Test module (path from the repository root) -> the group all its tests join."""

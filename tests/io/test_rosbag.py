@@ -150,6 +150,7 @@ def test_learn_step_on_a_bag_gives_the_next_input_of_the_parquet_log(capsys, tmp
     assert 0 < np.abs(va - vb).max() <= bound
 
 
+@pytest.mark.e2e  # flexilc learn-step through its entry point
 def test_learn_step_writes_its_next_input_as_a_bag_that_reads_back(capsys, tmp_path):
     out_bag, out = tmp_path / "v_bag", tmp_path / "v.parquet"
     args = ["learn-step", "--state", tmp_path / "st", "--out", out, "--out-bag", out_bag, *OVERRIDES]

@@ -20,6 +20,8 @@ from flexilc.io.schema import COLLECTED_SUMMARY, ERRORS, JOBS, SUMMARY, DamagedF
 from flexilc.plots.sweep import render_sweep
 from tests.helpers.cli import cli, cli_result
 
+pytestmark = pytest.mark.e2e  # a real sweep (the module fixture) and the commands that read it back
+
 DAMAGES = ("renamed", "wrong_type", "missing_key")
 
 
@@ -160,7 +162,6 @@ def test_other_writers_widths_and_plain_text_are_accepted(good, tmp_path):
         check_columns(tmp_path / "s.parquet", SUMMARY, wide.set_column(0, "trial", wide.column(0).cast(pa.float64())).schema)
 
 
-@pytest.mark.e2e  # the installed console script in a child process
 def test_the_issue_case_through_the_console_script(tmp_path, good):
     """flexilc figures RUN with errors.parquet's e_q renamed: was AttributeError: 'DataFrame' object has no attribute 'e_q'."""
     run = shutil.copytree(good.run, tmp_path / "run")

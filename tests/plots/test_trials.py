@@ -85,6 +85,7 @@ def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
     assert s.sat_frac.max() > 0
 
 
+@pytest.mark.e2e  # worker processes
 def test_figures_drawn_in_worker_processes_are_the_files_drawn_in_this_one(tmp_path):
     """render_all(workers=2) hands each figure to a process of its own pool: the same names in the same
     order and the same PNG bytes as drawn one after another here (two scenarios: four figures, two per worker)."""

@@ -29,6 +29,7 @@ def test_one_composition_per_group_choice_then_one_per_job(tmp_path, capsys, mon
     assert len(calls) == 2 + 6  # the check: one per learner; the launcher: one per job
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
 def test_a_bad_value_in_any_job_stops_the_sweep_before_it_starts(tmp_path, capsys):
     code, err = cli(capsys, "run", "-m", "learner=first_order,pd_q_first", "seed=0,1,x", *QUIET,
                     f"hydra.sweep.dir={tmp_path}")
@@ -37,6 +38,7 @@ def test_a_bad_value_in_any_job_stops_the_sweep_before_it_starts(tmp_path, capsy
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]  # no job started
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
 @pytest.mark.parametrize("batch", [None, 1])
 def test_a_value_that_only_the_build_refuses_stops_the_sweep_before_it_starts(tmp_path, capsys, batch):
     """trials=0 has the right type; flexilc's own checks refuse it, in job 1 (of the second batch of one)."""
@@ -48,6 +50,7 @@ def test_a_value_that_only_the_build_refuses_stops_the_sweep_before_it_starts(tm
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]  # job 0 did not start either
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
 def test_an_output_level_no_writer_knows_stops_the_sweep_before_it_starts(tmp_path, capsys):
     code, err = cli(capsys, "run", "-m", "output.histories=all,some", "trials=1", "output.rerun=false",
                     f"hydra.sweep.dir={tmp_path}")
@@ -55,6 +58,7 @@ def test_an_output_level_no_writer_knows_stops_the_sweep_before_it_starts(tmp_pa
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
 def test_every_job_is_checked_on_its_own_config(tmp_path, capsys):
     """Each job's values are applied to a fresh copy of its group choices' config: job 2's sim.T=3.0005 with
     sim.dt=0.001 is not a whole number of steps, though each value passes with the other jobs'."""
@@ -92,6 +96,7 @@ def test_each_jobs_config_is_the_one_hydra_composes():
         assert got == OmegaConf.to_container(compose_config(["scenario=disturbance", *job])), job
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
 def test_a_misspelt_key_or_option_stops_the_sweep(tmp_path, capsys):
     code, err = cli(capsys, "run", "-m", "learner=first_order,pd_q_frist", *QUIET, f"hydra.sweep.dir={tmp_path}")
     assert code == 2 and "pd_q_frist" in err
