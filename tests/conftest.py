@@ -5,6 +5,7 @@ import pytest
 
 from flexilc.experiment.experiment import Experiment
 from tests.helpers.groups import BENCH
+from tests.helpers.kernels import warm_up
 
 MODULE_MARKS = {"tests/apps/test_bench.py": (BENCH, pytest.mark.e2e)}
 """Marks given to every test of a module (path from the repository root) here rather than in the module:
@@ -21,6 +22,20 @@ def pytest_collection_modifyitems(config, items):
         for mark in MODULE_MARKS.get(item.path.relative_to(config.rootpath).as_posix(), ()):
             item.add_marker(mark)
     items.sort(key=lambda item: 0 if item.get_closest_marker("xdist_group") else 1 if item.get_closest_marker("e2e") else 2)
+
+
+WARM_UP_FROM = 100
+"""Runs of at least this many tests (a tier, the suite) compile numba's kernels before the first test; a
+smaller selection compiles what it uses."""
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_finish(session):
+    """On a pytest-xdist worker, before it reports its collection (the first test is handed out once every worker
+    has): compile its half of numba's kernels (:func:`tests.helpers.kernels.warm_up`)."""
+    worker = getattr(session.config, "workerinput", None)
+    if worker is not None and len(session.items) >= WARM_UP_FROM and not session.config.option.collectonly:
+        warm_up(int(worker["workerid"].removeprefix("gw")), int(worker["workercount"]))
 
 
 @pytest.fixture(scope="session")
