@@ -65,8 +65,11 @@ def max_e_q(errors):
                                        ["learner=pd_q_first", "scenario=nominal"]])
 @e2e
 def test_round_trip_through_files_equals_flexilc_run_bit_for_bit(capsys, tmp_path, overrides):
-    measured, state = play_arm(capsys, tmp_path, overrides, suffix=".parquet" if "pd_q_first" in overrides[0] else ".csv")
-    simulated = flexilc_run(capsys, tmp_path, overrides)
+    # 4 trials: from trial 4 on, the third-order law reads its three past trials from the state; bit-for-bit
+    # equality does not depend on more
+    suffix = ".parquet" if "pd_q_first" in overrides[0] else ".csv"
+    measured, state = play_arm(capsys, tmp_path, overrides, trials=4, suffix=suffix)
+    simulated = flexilc_run(capsys, tmp_path, overrides, trials=4)
     for col in ("trial", "k", "joint", "e_q", "e_dq", "e_ddq", "v"):
         assert np.array_equal(measured[col].to_numpy(), simulated[col].to_numpy()), col
     code, err = cli(capsys, "figures", state)
