@@ -50,9 +50,11 @@ from omegaconf.basecontainer import BaseContainer
 
 from hydra_plugins.flexilc_launcher._job import JobRunner
 
-#: Modules every job imports, loaded once in the fork server that the workers are forked from.
+#: Modules every job imports, loaded once in the fork server that the workers are forked from; the last two
+#: are what numba imports at a process's first compiled call (its BLAS check loads scipy.linalg), about
+#: 0.5 s of each worker's first job otherwise.
 PRELOAD = ["hydra_plugins.flexilc_launcher.flexilc_launcher", "flexilc.cli.run_job", "flexilc.experiment.experiment",
-           "flexilc.config.build", "flexilc.io.parquet"]
+           "flexilc.config.build", "flexilc.io.parquet", "scipy.linalg", "numba.np.arraymath"]
 
 #: A job for a worker: its number and its overrides.
 Job = tuple[int, list[str]]
