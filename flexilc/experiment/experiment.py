@@ -120,14 +120,11 @@ class Experiment:
         from flexilc.analysis.robustness import robustness_map
         from flexilc.analysis.steps import Chain
         from flexilc.learners import HigherOrderILC
-        from flexilc.run.memory import budget_bytes, check_memory, q_filter_estimate, run_estimate
+        from flexilc.run.memory import budget_bytes, check_memory, run_estimate
 
         trials = self.trials if trials is None else trials
         N, n = self.nominal.grid.n_samples, self.nominal.n_joints
-        lifted_q = isinstance(self.learner, HigherOrderILC) and self.learner.q_filter is not None
-        estimate = run_estimate(trials, N, n) + (q_filter_estimate(N) if lifted_q else 0.0)
-        check_memory(estimate, budget_bytes(self.memory_budget_gb),
-                     f"the analysis on {N} samples (the lifted Q-filter is {N} × {N})",
+        check_memory(run_estimate(trials, N, n), budget_bytes(self.memory_budget_gb), f"the analysis on {N} samples",
                      "raise sim.dt, shorten sim.T or lower trials")
         if robustness is not None:
             robustness.check(self.nominal.plant)

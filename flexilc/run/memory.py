@@ -12,8 +12,6 @@ RUN_BYTES_PER_SAMPLE = 250
 #: Trials a streaming run holds at once (the learner's past trials and the one being written),
 #: counted generously; :meth:`flexilc.Experiment.run` holds every trial instead.
 STREAMED_TRIALS = 8
-#: Copies of an N × N matrix that the lifted Q-filter of ``flexilc analyze`` makes (Q, Qᵀ, filtfilt work).
-Q_FILTER_COPIES = 5
 GIB = 2.0**30
 
 
@@ -30,7 +28,7 @@ def budget_bytes(budget_gb: float | None) -> int:
         return machine_memory() // 2
     if not budget_gb > 0:
         raise ConfigError(f"sim.memory_budget_gb must be > 0 GiB (or null for half the machine), got {budget_gb}")
-    return min(int(budget_gb * GIB), machine_memory())
+    return int(min(budget_gb * GIB, machine_memory()))  # in floats: a budget of 1e306 GiB is inf bytes
 
 
 def check_memory(estimate: float, budget: int, what: str, change: str) -> None:
@@ -44,7 +42,3 @@ def run_estimate(trials: int, samples: int, joints: int) -> float:
     """Bytes a run of ``trials`` trials holds (see :data:`RUN_BYTES_PER_SAMPLE`)."""
     return float(trials) * samples * joints * RUN_BYTES_PER_SAMPLE
 
-
-def q_filter_estimate(samples: int) -> float:
-    """Bytes of the lifted Q-filter matrices of the eq. 7 analysis."""
-    return float(Q_FILTER_COPIES) * samples * samples * 8

@@ -14,3 +14,9 @@ def test_a_budget_beyond_the_machine_is_the_machines_memory():
     assert budget_bytes(None) == machine_memory() // 2
     with pytest.raises(ConfigError, match="at most this machine's memory"):
         check_memory(1e6 / 1e-3 * 8 * 16, budget_bytes(1e6), "sim.T = 1e6 s", "shorten sim.T")
+
+
+def test_a_budget_too_large_for_a_float_of_bytes_is_the_machines_memory():
+    """5.6e306 GiB is inf bytes in floating point (the property test drew it): the machine's memory, not an
+    OverflowError."""
+    assert budget_bytes(5.6177910464447366e306) == machine_memory()
