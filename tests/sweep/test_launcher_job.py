@@ -111,6 +111,7 @@ def test_a_job_only_the_build_refuses_stops_the_sweep_on_the_workers_before_any_
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
 
 
+@pytest.mark.e2e  # a sweep through the flexilc command, in this process
 def test_the_check_builds_each_job_once_and_its_run_builds_nothing_again(tmp_path, capsys, monkeypatch):
     """In the launching process (n_jobs=1): one build per job, made by the check (before any job has started)
     and kept for the run."""
