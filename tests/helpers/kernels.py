@@ -13,7 +13,6 @@ import sys
 
 import numpy as np
 
-from flexilc.errors import ConfigError
 from flexilc.experiment.experiment import Experiment
 from flexilc.learners import ZeroPhaseLowPass
 
@@ -42,12 +41,12 @@ HALVES = (
 def warm_up(worker: int, workers: int) -> None:
     """Run the jobs of the halves ``h`` with ``h % workers == worker`` (all of them on a single worker).
 
-    A job that cannot be built (a config changed under the list) prints one line and is skipped: its tests
-    compile what they use, as without the warm-up.
+    A job that fails (a config changed under the list, a broken build) prints one line and is skipped: its
+    tests compile what they use, as without the warm-up, and report the failure themselves.
     """
     for half in HALVES[worker::workers]:
         for name, job in half:
             try:
                 job()
-            except ConfigError as exc:
-                print(f"kernel warm-up: {name}: {exc}", file=sys.stderr)
+            except Exception as exc:  # noqa: BLE001 - the tests report it; the warm-up only compiles
+                print(f"kernel warm-up: {name}: {type(exc).__name__}: {exc}", file=sys.stderr)
