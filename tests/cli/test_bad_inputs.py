@@ -210,7 +210,10 @@ def case_bench_bad_type(saved, tmp_path):
 
 
 def case_analyze_memory(saved, tmp_path):
-    return ["analyze", "learner=pd_q_first", "sim.dt=1e-4", f"hydra.run.dir={tmp_path / 'a'}"], "lifted Q-filter"
+    """30 trials of 3001 samples × 2 joints (about 45 MB) against a budget of 21 MB, which a streamed run
+    (12 MB) fits: refused before the analysis."""
+    return (["analyze", "learner=pd_q_first", "sim.memory_budget_gb=0.02", f"hydra.run.dir={tmp_path / 'a'}"],
+            "the analysis on 3001 samples would need")
 
 
 def case_analyze_unknown_learner(saved, tmp_path):
