@@ -49,7 +49,8 @@ def analyze(ctx: typer.Context) -> None:
 
 @app.command()
 def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."),
-          sweep: bool = typer.Option(False, "--sweep", help="Time a 4 x SEEDS-job sweep instead (basic, then joblib)."),
+          sweep: bool = typer.Option(False, "--sweep", help="Time a 4 x SEEDS-job sweep instead (the basic, flexilc "
+                                     "and joblib launchers, one after the other)."),
           seeds: int = typer.Option(32, min=1, help="Seeds per learner of --sweep (128 jobs by default)."),
           batch_seeds: int = typer.Option(128, min=0, help="Runs of the batch figures (0: leave them out)."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
@@ -61,7 +62,8 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     (`run_kernel_ratio`, `run_to_kernel_ratio`), 128 builds that differ in the seed
     (`build_128_seeds_s`), BATCH_SEEDS runs as one flexilc.Batch against one after another (`batch_ratio`)
     and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
-    time with the basic and the joblib launcher, per job, and the kernel compile cost."""
+    time with the basic, the flexilc and the joblib launcher, per job, whether the flexilc launcher's
+    summaries equal the basic launcher's, and the kernel compile cost."""
     if sweep:
         from flexilc.apps.bench_sweep import sweep_bench
         print(json.dumps(sweep_bench(seeds)))

@@ -1,4 +1,4 @@
-"""Real 4-job sweeps through Hydra's launchers, merged by `flexilc collect`: one job diverges, the
+"""Real 4-job sweeps (and one of 16) through Hydra's launchers, merged by `flexilc collect`: one job diverges, the
 others complete, and every launcher gives the same numbers (jobs do not depend on process state)."""
 
 import json
@@ -81,24 +81,54 @@ def test_parallel_launchers_give_the_basic_launchers_numbers(tmp_path, launcher,
     pd.testing.assert_series_equal(final, basic_result, check_exact=True)
 
 
-def test_flexilc_launcher_writes_the_basic_launchers_job_folders(tmp_path, basic_dir):
-    """Every file of every job as the basic launcher writes it: the .hydra snapshot (but the launcher's own
-    node and choice), run.json (but wall time and folder), summary.parquet's values; in 2 workers."""
-    out, res = sweep(tmp_path, "hydra/launcher=flexilc", "hydra.launcher.n_jobs=2")
-    check(out, res)
+#: The lines of a job's .hydra files that name the launcher (its node, its choice, its override).
+LAUNCHER_LINES = re.compile(r"^ +(_target_: hydra\S*Launcher|n_jobs: -?\d+|- hydra/launcher=flexilc|- hydra.launcher.n_jobs=2|"
+                            r"hydra/launcher: (basic|flexilc))$")
+
+
+def assert_same_job_folders(out, basic_dir, n_jobs):
+    """Every file of every job of the sweep in ``out`` as the basic launcher wrote it in ``basic_dir``: the
+    .hydra snapshot (but the launcher's own lines), run.json (but wall time; folders as SWEEP), summary.parquet."""
     jobs = sorted(p.name for p in basic_dir.iterdir() if p.is_dir() and p.name != "collected")
-    assert sorted(p.name for p in out.iterdir() if p.is_dir() and p.name != "collected") == jobs and len(jobs) == 4
-    launcher = re.compile(r"^ +(_target_: hydra\S*Launcher|n_jobs: 2|- hydra/launcher=flexilc|- hydra.launcher.n_jobs=2|"
-                          r"hydra/launcher: (basic|flexilc))$")
+    assert sorted(p.name for p in out.iterdir() if p.is_dir() and p.name != "collected") == jobs and len(jobs) == n_jobs
     for job in jobs:
         for name in ("config.yaml", "overrides.yaml", "hydra.yaml"):
             mine, basic = ([line for line in (root / job / ".hydra" / name).read_text().replace(str(root), "SWEEP").splitlines()
-                            if not launcher.match(line)] for root in (out, basic_dir))
+                            if not LAUNCHER_LINES.match(line)] for root in (out, basic_dir))
             assert mine == basic, (job, name)
         mine, basic = (json.loads((root / job / "run.json").read_text().replace(str(root), "SWEEP")) for root in (out, basic_dir))
         assert mine.pop("wall_time_s") > 0 and basic.pop("wall_time_s") > 0 and mine == basic
         pd.testing.assert_frame_equal(pd.read_parquet(out / job / "summary.parquet"),
                                       pd.read_parquet(basic_dir / job / "summary.parquet"), check_exact=True)
+
+
+def test_flexilc_launcher_writes_the_basic_launchers_job_folders(tmp_path, basic_dir):
+    """The 4-job sweep (one job diverges) on 2 workers: every job folder as the basic launcher's."""
+    out, res = sweep(tmp_path, "hydra/launcher=flexilc", "hydra.launcher.n_jobs=2")
+    check(out, res)
+    assert_same_job_folders(out, basic_dir, 4)
+
+
+def test_a_16_job_sweep_of_four_learners_is_the_basic_launchers_job_by_job(tmp_path):
+    """Issue 19's sweep, shortened to 16 jobs of 3 trials: four learners (the paper's two laws and the pd_q
+    pair, two kinds of learner) by four seeds of the disturbance scenario's noise, through the flexilc launcher
+    (a child process, its default workers) and the basic one (this process): every job folder the same, and
+    ``flexilc collect`` of both the same summary.parquet and jobs.parquet (but each job's folder and wall time)."""
+    args = ["run", "-m", "learner=first_order,third_order,pd_q_first,pd_q_third", "seed=range(4)", "scenario=disturbance",
+            "trials=3", "output.rerun=false", "output.histories=summary", "output.progress=never"]
+    basic, mine = tmp_path / "basic", tmp_path / "flexilc"
+    res = cli_result(None, *args, f"hydra.sweep.dir={basic}")
+    assert res.returncode == 0 and "16 jobs: 16 complete" in res.stderr, res.stderr
+    res = subprocess.run(["flexilc", *args, "hydra/launcher=flexilc", f"hydra.sweep.dir={mine}"], capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0 and "16 jobs: 16 complete" in res.stderr, res.stderr
+    assert_same_job_folders(mine, basic, 16)
+    (_, jobs_mine, summary_mine), (_, jobs_basic, summary_basic) = collect(mine), collect(basic)
+    assert sorted(set(jobs_mine.learner)) == ["first_order", "pd_q_first", "pd_q_third", "third_order"]
+    assert len(summary_mine) == 16 * 3 * 2 and summary_mine.max_abs_e_q.nunique() > 16  # seeds and learners differ
+    pd.testing.assert_frame_equal(summary_mine, summary_basic, check_exact=True)
+    kept = [c for c in jobs_mine.columns if c not in ("dir", "wall_time_s")]
+    pd.testing.assert_frame_equal(jobs_mine[kept], jobs_basic[kept], check_exact=True)
 
 
 def test_submitit_slurm_composes_its_job_settings(capsys):
