@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import os
 import shutil
 import subprocess
 import sys
@@ -129,6 +130,13 @@ def bench(loop: ClosedLoop, repeats: int = 50) -> dict:
         result["c_trial_ms"] = None
         result["c_skipped"] = why
     return result
+
+
+def machine(load_at_start: float) -> dict:
+    """What the figures were measured on: ``cpus`` (os.cpu_count) and ``load_1min`` [at the start, at the end],
+    the 1-minute load average (processes running or waiting for a core), so that a figure taken while other work
+    held the cores reads as such."""
+    return {"cpus": os.cpu_count(), "load_1min": [round(load_at_start, 2), round(os.getloadavg()[0], 2)]}
 
 
 def _median_ms(times: list[float]) -> float:

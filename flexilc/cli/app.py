@@ -63,10 +63,13 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     (`build_128_seeds_s`), BATCH_SEEDS runs as one flexilc.Batch against one after another (`batch_ratio`)
     and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
     time with the basic, the flexilc and the joblib launcher, per job, whether the flexilc launcher's
-    summaries equal the basic launcher's, and the kernel compile cost."""
+    summaries equal the basic launcher's, and the kernel compile cost. Either way `machine`: the cores and the
+    1-minute load average at the start and at the end."""
+    from flexilc.apps.bench import machine
+    load = os.getloadavg()[0]
     if sweep:
         from flexilc.apps.bench_sweep import sweep_bench
-        print(json.dumps(sweep_bench(seeds)))
+        print(json.dumps(sweep_bench(seeds) | {"machine": machine(load)}))
         return
     from flexilc.apps.bench import bench as run_bench
     from flexilc.apps.bench import run_cost, startup, trial_ms
@@ -94,7 +97,7 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
         from flexilc.apps.bench_batch import batch_cost
         result.update(batch_cost(overrides or [], seeds=batch_seeds, repeats=max(1, repeats // 25)))
     result.update(startup(max(1, repeats // 17)))
-    print(json.dumps(result))
+    print(json.dumps(result | {"machine": machine(load)}))
 
 
 @app.command("figures")

@@ -175,6 +175,20 @@ class TwoLinkElastic:
         """c(q, dq) + g(q), N·m, shape (2,) (as :meth:`flexilc.plant.chain.ElasticChain.bias`)."""
         return self.coriolis(q, dq) + self.gravity(q)
 
+    def rigid_torque(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """M(q) ddq + c(q, dq) + g(q) of eq. 25's link equation along samples (N, 2) of q (rad), dq (rad/s) and
+        ddq (rad/s²), all samples at once; N·m, shape (N, 2). Equal to :meth:`mass_matrix` @ ddq + :meth:`bias`
+        sample by sample (to rounding); :func:`flexilc.analysis.feasibility.link_torque` uses it."""
+        m1, m2, L1, L2, g = self.m1, self.m2, self.L1, self.L2, self.g
+        c2, h = np.cos(q[:, 1]), m2 * L1 * L2 * np.sin(q[:, 1])
+        m11 = (m1 + m2) * L1**2 + m2 * L2**2 + 2 * m2 * L1 * L2 * c2
+        m12 = m2 * L2**2 + m2 * L1 * L2 * c2
+        c12 = np.cos(q[:, 0] + q[:, 1])
+        tau1 = (m11 * ddq[:, 0] + m12 * ddq[:, 1] - h * (2 * dq[:, 0] * dq[:, 1] + dq[:, 1] ** 2)
+                + (m1 + m2) * g * L1 * np.cos(q[:, 0]) + m2 * g * L2 * c12)
+        tau2 = m12 * ddq[:, 0] + m2 * L2**2 * ddq[:, 1] + h * dq[:, 0] ** 2 + m2 * g * L2 * c12
+        return np.stack([tau1, tau2], axis=1)
+
     def rest_state(self, q0: np.ndarray) -> np.ndarray:
         """State at rest under gravity with links at ``q0``: th = q0 + K⁻¹ g(q0), shape (8,)."""
         q0 = np.asarray(q0, dtype=float)

@@ -1,6 +1,7 @@
 """flexilc.apps.bench: the table reference timed beside the closed-form one is the same move."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -37,6 +38,8 @@ def test_bench_prints_one_json_object(printed):
         assert printed["c_max_abs_diff"] < 1e-9 and printed["ratio_to_c"] > 0
     assert set(printed["planar_chain_trial_ms"]) == {"n=2", "n=3"}
     assert 0 < printed["startup_imports_s"] < printed["startup_run_s"]
+    load = printed["machine"]["load_1min"]
+    assert printed["machine"]["cpus"] == os.cpu_count() and len(load) == 2 and min(load) >= 0  # what it ran on
 
 
 def test_the_run_cost_sets_the_runs_against_their_kernel_and_times_128_cached_builds(printed):

@@ -47,6 +47,20 @@ def test_compiled_accel_satisfies_the_equations_of_motion(rng):
         np.testing.assert_allclose(motors, u, atol=1e-10)
 
 
+def test_rigid_torque_of_all_samples_is_the_per_sample_link_torque(rng):
+    """The batched link torque (the feasibility check's) is M(q) ddq + c + g of each sample; and, through the
+    compiled accel, the torque that gives a state its link acceleration: τ = K(θ − q) for the accel's ddq."""
+    plant = TwoLinkElastic(m2=1.3)
+    q, dq, ddq = (rng.uniform(-3, 3, (50, 2)) for _ in range(3))
+    per_sample = np.array([plant.mass_matrix(q[j]) @ ddq[j] + plant.bias(q[j], dq[j]) for j in range(50)])
+    np.testing.assert_allclose(plant.rigid_torque(q, dq, ddq), per_sample, rtol=1e-13, atol=1e-12)
+    x = np.concatenate([q[0], dq[0], rng.uniform(-3, 3, 4)])
+    a, b = np.empty(2), np.empty(2)
+    accel(plant.kernel_params(), x, np.zeros(2), a, b)
+    spring = np.asarray(plant.K) * (x[4:6] - x[:2])
+    np.testing.assert_allclose(plant.rigid_torque(q[:1], dq[:1], a[None])[0], spring, rtol=1e-10, atol=1e-9)
+
+
 def test_rest_state_is_an_equilibrium_of_the_links():
     plant = TwoLinkElastic()
     x = plant.rest_state(np.array([-1.57, 2.967]))
