@@ -197,6 +197,20 @@ class TuneResult:
     storage: str
 
 
+def _study(optuna, name: str, storage, sampler):
+    """The study ``name`` in ``storage`` (created, or loaded to resume); a storage URL Optuna cannot open (no
+    such dialect, not a URL, its driver not installed) is a :class:`ConfigError` naming it."""
+    from sqlalchemy.exc import SQLAlchemyError  # Optuna's RDB storage is SQLAlchemy's
+
+    try:
+        return optuna.create_study(study_name=name, storage=storage, direction="minimize", load_if_exists=True,
+                                   sampler=sampler)
+    except (SQLAlchemyError, ImportError, ValueError) as exc:
+        raise ConfigError(f"--storage {storage!r} is not a storage Optuna can open ({' '.join(str(exc).split())}); "
+                          "give an SQLAlchemy URL such as sqlite:///study.db, or leave --storage out for the "
+                          "journal file") from None
+
+
 def tune(name: str, budget: int | None = None, storage: str | None = None, preset_dir: Path | None = None,
          on_run: Callable[[int, float, float], None] | None = None, workers: int | None = None) -> TuneResult:
     """Run (or resume) the study ``conf/tune/<name>.yaml`` up to its budget; write the best preset.
@@ -220,8 +234,7 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
         journal = HeldJournal(Path(storage))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=spec.sampler_seed, n_startup_trials=STARTUP_TRIALS)
-    study = optuna.create_study(study_name=name, storage=storage if journal is None else JournalStorage(journal),
-                                direction="minimize", load_if_exists=True, sampler=sampler)
+    study = _study(optuna, name, storage if journal is None else JournalStorage(journal), sampler)
     scorer, pending = Scorer(spec, workers), []
     if not study.trials:  # the shipped values first, so the best is never worse than what ships
         study.enqueue_trial(shipped(spec, scorer.config([])))

@@ -271,6 +271,11 @@ def case_tune_unknown_study(saved, tmp_path):
     return ["tune", "pd_q_frist_disturbance"], "no tuning study 'pd_q_frist_disturbance'"
 
 
+def case_tune_bad_storage(saved, tmp_path):
+    return ["tune", "pd_q_first_disturbance", "--budget", "2", "--storage", "foo://bar", "--out", tmp_path / "p"], \
+        "--storage 'foo://bar' is not a storage Optuna can open"
+
+
 OTHER = [f for name, f in sorted(globals().items()) if name.startswith("case_")]
 
 
