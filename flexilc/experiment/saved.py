@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 from omegaconf import OmegaConf
@@ -16,6 +16,9 @@ from flexilc.experiment.record import RUN_FILE, read_run_info
 from flexilc.io.parquet import ERRORS_FILE, SUMMARY_FILE, read_errors, read_summary
 from flexilc.io.schema import ERRORS, JOBS_FILE, SUMMARY, DamagedFileError, check_columns
 from flexilc.run.outcome import DIVERGED, READABLE, status_reason
+
+if TYPE_CHECKING:  # pandas comes with the first table read (to_pandas): a sweep's closing report reads none
+    import pandas as pd
 
 
 @dataclass

@@ -1,5 +1,8 @@
 """`flexilc collect` on sweeps that were killed, and with the histories merged."""
 
+import subprocess
+import sys
+
 import pandas as pd
 import pytest
 
@@ -35,6 +38,13 @@ def test_a_killed_sweep_is_collected_and_its_incomplete_jobs_are_listed(tmp_path
                      ["trials=2000", "0", "-", "1", "not", "complete"]]
     summary = pd.read_parquet(sweep / "collected" / "summary.parquet")
     assert set(summary.job) == {0} and len(summary) == 3 * 2
+    # the sweeper's closing report of the same sweep: its two incomplete jobs and the counts, read without pandas
+    code = ("import sys; from pathlib import Path; from flexilc.apps.collect import sweep_report; "
+            f"print(*sweep_report(Path({str(sweep)!r})), 'pandas' in sys.modules, sep='\\n')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[:2] == lines and out[3] == "False", out
+    assert out[2] == (f"flexilc: sweep {sweep}: 3 jobs: 1 complete, 1 not started, 1 running; "
+                      f"`flexilc collect {sweep}` merges them")
 
 
 def test_histories_are_merged_on_request_with_the_swept_columns(tmp_path):
