@@ -7,6 +7,7 @@ and grey. The line naming the run, and the sweep's table of jobs, are dark text 
 """
 
 import io
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
@@ -72,22 +73,26 @@ def run_recording(tmp_path):
 
 
 def test_every_view_of_the_default_blueprints_draws_data(tmp_path):
+    """A run's errors tab and a sweep's comparison, each in its own viewer and browser, both at once (each
+    screenshot mostly waits on the page: two at a time take the wall time of one)."""
     stages = []
-    img = shoot(run_recording(tmp_path), on_stage=stages.append)
+    jobs, summary = sweep_tables()
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        run_shot = pool.submit(shoot, run_recording(tmp_path), on_stage=stages.append)
+        sweep_shot = pool.submit(shoot, write_sweep_recording(tmp_path / "sweep.rrd", jobs, summary, SWEPT, "sweep s: 3 jobs"))
+        img, sweep_img = run_shot.result(), sweep_shot.result()
     assert img.shape == (H, W, 3)
     fractions = {name: coloured_fraction(img, box) for name, box in view_regions().items() if name != "run"}
     assert all(f > 0.01 for f in fractions.values()), fractions
     assert dark_fraction(img, view_regions()["run"]) > 0.005  # the run is named on screen
     assert stages[:3] == ["starting the Rerun web viewer on 1 file(s)", "starting headless Chromium",
                           "loading the recordings; the picture is taken once it is unchanged for 6 s (at most 120 s)"]
-    jobs, summary = sweep_tables()
-    img = shoot(write_sweep_recording(tmp_path / "sweep.rrd", jobs, summary, SWEPT, "sweep s: 3 jobs"))
     y0, y1 = TOP_BAR * H, (1 - BOTTOM) * H
     split, right = (y0 + y1) / 2, 0.6 * W
-    fractions = {"max": coloured_fraction(img, (0, y0, right, split)),
-                 "rms": coloured_fraction(img, (0, split, right, y1))}
+    fractions = {"max": coloured_fraction(sweep_img, (0, y0, right, split)),
+                 "rms": coloured_fraction(sweep_img, (0, split, right, y1))}
     assert all(f > 0.005 for f in fractions.values()), fractions  # each job's line, on the trial timeline
-    assert dark_fraction(img, (right, y0, W, y1)) > 0.005  # the table of the jobs
+    assert dark_fraction(sweep_img, (right, y0, W, y1)) > 0.005  # the table of the jobs
 
 
 @pytest.mark.slow  # CI time: see pyproject's slow marker
