@@ -45,6 +45,11 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
         return save(fig, out_dir, stem)
 
 
+#: The most learners a convergence figure's title names; over that it counts them (a title naming all six of
+#: reproduce's ran under the legend at the figure's top right).
+TITLE_NAMES = 3
+
+
 def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
     """max|e_q| and RMS e_q against trial, log scale, every run (and joint) on one axis."""
     with plt.rc_context(STYLE):
@@ -63,7 +68,8 @@ def convergence_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[s
         for ax in axes:
             trial_axis(ax)
             log_y(ax)
-        fig.suptitle(f"convergence of {', '.join(run.learner for run in runs)} — scenario {runs[0].scenario}")
+        named = ", ".join(run.learner for run in runs) if len(runs) <= TITLE_NAMES else f"{len(runs)} learners"
+        fig.suptitle(f"convergence of {named} — scenario {runs[0].scenario}")  # the legend names them all
         fig.legend(loc="outside right upper")
         return save(fig, out_dir, stem)
 

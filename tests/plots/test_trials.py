@@ -1,6 +1,9 @@
 """The comparison figures of a single saved run: which trials they show, their axes, titles and names."""
 
+from types import SimpleNamespace
+
 import numpy as np
+import pandas as pd
 import pytest
 
 from flexilc.experiment.experiment import Experiment
@@ -107,3 +110,24 @@ def test_figures_drawn_in_worker_processes_are_the_files_drawn_in_this_one(tmp_p
     assert pooled == here and len(here) == 8, here  # per scenario errors and convergence, PNG and PDF
     for name in (f for f in here if f.endswith(".png")):
         assert (tmp_path / "pooled" / name).read_bytes() == (tmp_path / "here" / name).read_bytes(), name
+
+
+def test_the_convergence_title_of_many_learners_stays_clear_of_the_legend(tmp_path, monkeypatch):
+    """Six learners on one axis (reproduce's convergence_<scenario>_all): the title counts them (the legend
+    names them) and its box does not overlap the legend's, as it did when it named all six."""
+    names = ["first_order", "third_order", "pd_q_first", "pd_q_third", "gradient", "norm_optimal"]
+    trials = np.arange(1, 11)
+    runs = [SimpleNamespace(learner=name, scenario="disturbance", summary=pd.DataFrame(
+        {"trial": np.tile(trials, 2), "joint": np.repeat([1, 2], 10),
+         "max_abs_e_q": np.tile(0.2 / trials ** (i + 1), 2), "rms_e_q": np.tile(0.1 / trials ** (i + 1), 2)}))
+        for i, name in enumerate(names)]
+    kept = []
+    monkeypatch.setattr(trial_plots, "save", lambda fig, out_dir, stem: kept.append(fig) or [])
+    trial_plots.convergence_figure(runs, tmp_path, "convergence_disturbance_all")
+    fig = kept[0]
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    title, legend = fig._suptitle.get_window_extent(renderer), fig.legends[0].get_window_extent(renderer)
+    assert not title.overlaps(legend), (title, legend)
+    assert fig._suptitle.get_text() == "convergence of 6 learners — scenario disturbance"
+    assert len(fig.legends[0].get_texts()) == 12
