@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import copy
 import inspect
+import shutil
 from pathlib import Path
 from typing import Protocol
 
@@ -24,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from flexilc.errors import ConfigError
 from flexilc.run.history import History
+from flexilc.run.memory import GIB
 
 #: The arguments a sink's constructor may name, and what they are: ``out_dir`` (Path, the run
 #: directory), ``keys`` (dict, the run keys ``learner``, ``scenario``, ``seed``), ``empty`` (a
@@ -44,6 +46,9 @@ class Sink(Protocol):
 
     def abort(self) -> None:
         """Drop what was written (an error mid-run): no partial file is left behind."""
+
+    # Optional: ``disk_bytes(trials) -> {file name: bytes}``, about what the sink's files of ``trials`` trials
+    # take on disk, for :func:`check_disk` (a sink without it is counted as nothing).
 
 
 def output_config(config: DictConfig | None, rerun: bool, histories: str) -> DictConfig:
@@ -122,3 +127,17 @@ def build_sinks(output: DictConfig, out_dir: Path, keys: dict, empty: History, p
             sink.abort()
         raise
     return sinks
+
+
+def check_disk(sinks: list[Sink], trials: int, out_dir: Path) -> None:
+    """Refuse, before the first trial, a run whose outputs would not fit the free space of ``out_dir``'s file
+    system: the sum of the sinks' ``disk_bytes(trials)`` (see :class:`Sink`), with the files named, against
+    ``shutil.disk_usage``. A run of a million samples a trial otherwise simulated for minutes and then stopped
+    on a full disk."""
+    sizes = {name: size for sink in sinks if hasattr(sink, "disk_bytes") for name, size in sink.disk_bytes(trials).items()}
+    need, free = sum(sizes.values()), shutil.disk_usage(out_dir).free
+    if need > free:
+        files = ", ".join(f"{name} {size / GIB:.3g} GiB" for name, size in sizes.items() if size)
+        raise ConfigError(f"the outputs of {trials} trials would need about {need / GIB:.3g} GiB in {out_dir} "
+                          f"({files}), {free / GIB:.3g} GiB free; leave run.rrd out (output.rerun=false), keep fewer "
+                          "histories (output.histories=last or summary), raise sim.dt or shorten sim.T")

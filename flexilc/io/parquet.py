@@ -42,6 +42,9 @@ if TYPE_CHECKING:  # the readers' frames; pandas (0.7 s to import) is loaded by 
 ERRORS_FILE = "errors.parquet"
 #: Trials per row group of errors.parquet.
 ROW_GROUP_TRIALS = 16
+#: Bytes of errors.parquet per row (a sample of a joint of a trial), rounded up from the paper's noisy run
+#: (49 B: noise leaves zstd little to compress): :meth:`ParquetWriter.disk_bytes`'s estimate.
+ERRORS_BYTES_PER_ROW = 64
 SUMMARY_FILE = "summary.parquet"
 #: Output levels of ``output.histories``: which trials errors.parquet keeps.
 HISTORIES = ("all", "last", "summary")
@@ -143,6 +146,12 @@ class ParquetWriter:
                 self._writer = pq.ParquetWriter(self._errors.tmp, table.schema, compression="zstd")
             self._writer.write_table(table)
         self._pending.clear()
+
+    def disk_bytes(self, trials: int) -> dict[str, float]:
+        """About what errors.parquet of ``trials`` trials takes on disk (:data:`ERRORS_BYTES_PER_ROW`; the trials
+        ``histories`` keeps); summary.parquet is a few kB."""
+        kept = {"all": trials, "last": min(trials, 1), "summary": 0}[self.histories]
+        return {ERRORS_FILE: float(kept) * self.empty.t.size * self.empty.reference.shape[2] * ERRORS_BYTES_PER_ROW}
 
     def close(self) -> tuple[list[str], dict]:
         """Write what is held back and summary.parquet, rename the files into place; returns their names

@@ -57,6 +57,9 @@ from flexilc.io.atomic import PipedFile
 from flexilc.run.history import SIGNALS, History
 
 RRD_FILE = "run.rrd"
+#: Bytes of run.rrd per sample of a joint of a trial, rounded up from the default run's 184 B (33.2 MB for 30
+#: trials of 3001 samples × 2 joints): :meth:`RecordingWriter.disk_bytes`'s estimate.
+RRD_BYTES_PER_SAMPLE = 200
 TRIAL_SERIES = ("q", "dq", "e_q", "e_dq", "e_ddq", "v", "u")
 APPLICATION_ID = "flexilc"
 REFERENCE_COLOR = [230, 60, 60]
@@ -260,6 +263,10 @@ class RecordingWriter:
                 self.rec.log(ent, rr.SeriesLines(names=f"{'+' if sign > 0 else '−'}u_max · joint {j + 1}",
                                                  colors=REFERENCE_COLOR, widths=2.0), static=True)
                 self.rec.send_columns(ent, indexes=[ends], columns=rr.Scalars.columns(scalars=np.full(2, sign * limit)))
+
+    def disk_bytes(self, trials: int) -> dict[str, float]:
+        """About what run.rrd of ``trials`` trials takes on disk (:data:`RRD_BYTES_PER_SAMPLE`)."""
+        return {RRD_FILE: float(trials) * self.t.size * self.n * RRD_BYTES_PER_SAMPLE}
 
     def add(self, trial: History) -> None:
         """Log one finished trial (a one-trial History)."""

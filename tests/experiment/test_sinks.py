@@ -107,3 +107,38 @@ def test_the_python_api_keeps_the_default_sinks(tmp_path, default_setup):
     info = json.loads((tmp_path / "b" / "run.json").read_text())
     assert info["rrd_footer"] is True and info["trials_completed"] == 2 and info["status"] == "complete"
     np.testing.assert_array_equal(info["max_abs_e_q_last"], history.max_abs("e_q")[-1])
+
+
+@pytest.mark.e2e  # flexilc run through its entry point
+def test_a_run_whose_outputs_would_not_fit_the_disk_is_refused_before_its_first_trial(tmp_path, capsys, monkeypatch):
+    """The default run's files, written for real, lie within the sinks' estimates (at most 1.6× above them);
+    with 20 MB free its 33 MB run.rrd does not fit: one line naming both files and what to change, exit 2,
+    run.json failed, no trial simulated and no file left; without run.rrd (9 MB of Parquet) the run fits."""
+    from flexilc.experiment import sinks
+    from flexilc.io.parquet import ERRORS_BYTES_PER_ROW
+    from flexilc.io.rerun_log import RRD_BYTES_PER_SAMPLE
+    from flexilc.run import driver
+
+    code, err = cli(capsys, "run", "output.progress=never", f"hydra.run.dir={tmp_path / 'real'}")
+    assert code == 0, err
+    rows = 30 * 3001 * 2  # trials × samples × joints
+    for name, estimate in (("errors.parquet", ERRORS_BYTES_PER_ROW * rows), ("run.rrd", RRD_BYTES_PER_SAMPLE * rows)):
+        size = (tmp_path / "real" / name).stat().st_size
+        assert size <= estimate <= 1.6 * size, (name, size, estimate)
+
+    real_usage = sinks.shutil.disk_usage
+    monkeypatch.setattr(sinks.shutil, "disk_usage", lambda path: real_usage(path)._replace(free=20_000_000))
+    simulated = []
+    real_iterate = driver.iterate_trials
+    monkeypatch.setattr("flexilc.experiment.experiment.iterate_trials",
+                        lambda *a, **k: (simulated.append(trial) or trial for trial in real_iterate(*a, **k)))
+    out = tmp_path / "full"
+    code, err = cli(capsys, "run", "output.progress=never", f"hydra.run.dir={out}")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "Traceback" not in err, err
+    assert (f"the outputs of 30 trials would need about 0.0443 GiB in {out} (errors.parquet 0.0107 GiB, "
+            "run.rrd 0.0335 GiB), 0.0186 GiB free; leave run.rrd out (output.rerun=false)") in lines[0]
+    assert simulated == [] and sorted(p.name for p in out.iterdir()) == [".hydra", "run.json"]
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+    code, err = cli(capsys, "run", *QUIET, f"hydra.run.dir={tmp_path / 'no_rrd'}")
+    assert code == 0 and len(simulated) == 30, err
