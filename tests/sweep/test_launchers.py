@@ -123,7 +123,11 @@ def test_a_16_job_sweep_of_four_learners_is_the_basic_launchers_job_by_job(tmp_p
                          text=True, timeout=600)
     assert res.returncode == 0 and "16 jobs: 16 complete" in res.stderr, res.stderr
     assert_same_job_folders(mine, basic, 16)
-    (_, jobs_mine, summary_mine), (_, jobs_basic, summary_basic) = collect(mine), collect(basic)
+    for out in (mine, basic):  # the figures are the 4-job tests' (check); here the tables alone
+        assert cli_result(None, "collect", out, "--no-figures").returncode == 0
+    (jobs_mine, summary_mine), (jobs_basic, summary_basic) = (
+        (pd.read_parquet(out / "collected" / "jobs.parquet"), pd.read_parquet(out / "collected" / "summary.parquet"))
+        for out in (mine, basic))
     assert sorted(set(jobs_mine.learner)) == ["first_order", "pd_q_first", "pd_q_third", "third_order"]
     assert len(summary_mine) == 16 * 3 * 2 and summary_mine.max_abs_e_q.nunique() > 16  # seeds and learners differ
     pd.testing.assert_frame_equal(summary_mine, summary_basic, check_exact=True)
