@@ -152,24 +152,30 @@ class TwoLinkElastic:
         return replace(self, **changes)
 
     # ---------------------------------------------------------- model terms (NumPy)
-    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Link inertia matrix M(q) of eq. 25, kg·m², shape (2, 2)."""
+    # Each takes one sample (q of shape (2,)) or many (shape (N, 2)): the joints are the last axis.
+    def _inertia(self, q: np.ndarray) -> tuple:
+        """The entries m11, m12 (= m21), m22 of M(q), kg·m², each of q's leading shape."""
         m1, m2, L1, L2 = self.m1, self.m2, self.L1, self.L2
-        c2 = np.cos(q[1])
+        c2 = np.cos(q[..., 1])
         m11 = (m1 + m2) * L1**2 + m2 * L2**2 + 2 * m2 * L1 * L2 * c2
         m12 = m2 * L2**2 + m2 * L1 * L2 * c2
-        return np.array([[m11, m12], [m12, m2 * L2**2]])
+        return m11, m12, m2 * L2**2
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Link inertia matrix M(q) of eq. 25, kg·m², shape (2, 2)."""
+        m11, m12, m22 = self._inertia(q)
+        return np.array([[m11, m12], [m12, m22]])
 
     def coriolis(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Centrifugal and Coriolis torques c(q, dq) = β(q, dq), N·m, shape (2,)."""
-        h = self.m2 * self.L1 * self.L2 * np.sin(q[1])
-        return np.array([-h * (2 * dq[0] * dq[1] + dq[1] ** 2), h * dq[0] ** 2])
+        """Centrifugal and Coriolis torques c(q, dq) = β(q, dq), N·m, shape (2,) (or (N, 2))."""
+        h = self.m2 * self.L1 * self.L2 * np.sin(q[..., 1])
+        return np.stack([-h * (2 * dq[..., 0] * dq[..., 1] + dq[..., 1] ** 2), h * dq[..., 0] ** 2], axis=-1)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Gravity torques g(q), N·m, shape (2,)."""
+        """Gravity torques g(q), N·m, shape (2,) (or (N, 2))."""
         m1, m2, L1, L2, g = self.m1, self.m2, self.L1, self.L2, self.g
-        c12 = np.cos(q[0] + q[1])
-        return np.array([(m1 + m2) * g * L1 * np.cos(q[0]) + m2 * g * L2 * c12, m2 * g * L2 * c12])
+        c12 = np.cos(q[..., 0] + q[..., 1])
+        return np.stack([(m1 + m2) * g * L1 * np.cos(q[..., 0]) + m2 * g * L2 * c12, m2 * g * L2 * c12], axis=-1)
 
     def bias(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """c(q, dq) + g(q), N·m, shape (2,) (as :meth:`flexilc.plant.chain.ElasticChain.bias`)."""
@@ -177,17 +183,11 @@ class TwoLinkElastic:
 
     def rigid_torque(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """M(q) ddq + c(q, dq) + g(q) of eq. 25's link equation along samples (N, 2) of q (rad), dq (rad/s) and
-        ddq (rad/s²), all samples at once; N·m, shape (N, 2). Equal to :meth:`mass_matrix` @ ddq + :meth:`bias`
-        sample by sample (to rounding); :func:`flexilc.analysis.feasibility.link_torque` uses it."""
-        m1, m2, L1, L2, g = self.m1, self.m2, self.L1, self.L2, self.g
-        c2, h = np.cos(q[:, 1]), m2 * L1 * L2 * np.sin(q[:, 1])
-        m11 = (m1 + m2) * L1**2 + m2 * L2**2 + 2 * m2 * L1 * L2 * c2
-        m12 = m2 * L2**2 + m2 * L1 * L2 * c2
-        c12 = np.cos(q[:, 0] + q[:, 1])
-        tau1 = (m11 * ddq[:, 0] + m12 * ddq[:, 1] - h * (2 * dq[:, 0] * dq[:, 1] + dq[:, 1] ** 2)
-                + (m1 + m2) * g * L1 * np.cos(q[:, 0]) + m2 * g * L2 * c12)
-        tau2 = m12 * ddq[:, 0] + m2 * L2**2 * ddq[:, 1] + h * dq[:, 0] ** 2 + m2 * g * L2 * c12
-        return np.stack([tau1, tau2], axis=1)
+        ddq (rad/s²), all samples at once; N·m, shape (N, 2): the terms above, per sample as :meth:`mass_matrix`
+        @ ddq + :meth:`bias`. :func:`flexilc.analysis.feasibility.link_torque` uses it."""
+        m11, m12, m22 = self._inertia(q)
+        inertial = np.stack([m11 * ddq[..., 0] + m12 * ddq[..., 1], m12 * ddq[..., 0] + m22 * ddq[..., 1]], axis=-1)
+        return inertial + self.bias(q, dq)
 
     def rest_state(self, q0: np.ndarray) -> np.ndarray:
         """State at rest under gravity with links at ``q0``: th = q0 + K⁻¹ g(q0), shape (8,)."""
