@@ -89,10 +89,15 @@ def run_name(keys: dict, out_dir: Path) -> str:
     return f"{keys['learner']} · {keys['scenario']} · seed {keys['seed']} · {Path(out_dir).name}"
 
 
-def trial_colors(n_trials: int) -> np.ndarray:
-    """One RGB colour per trial, shape (K, 3), uint8: viridis from trial 1 to trial K."""
-    s = np.linspace(0.0, 1.0, n_trials) if n_trials > 1 else np.zeros(1)
-    return (colormaps["viridis"](s)[:, :3] * 255).round().astype(np.uint8)
+def trial_color(k: int, n_trials: int) -> np.ndarray:
+    """The RGB colour of trial ``k`` of ``n_trials``, shape (3,), uint8: viridis from trial 1 to trial K, at
+    (k − 1)/(K − 1) as ``np.linspace(0, 1, K)[k − 1]`` has it; one at a time, so that a run planned for 10⁹
+    trials holds no table of 10⁹ colours."""
+    if n_trials == 1:
+        s = 0.0
+    else:  # linspace: i times the step, its last point exactly 1
+        s = 1.0 if k == n_trials else (k - 1) * (1.0 / (n_trials - 1))
+    return (np.asarray(colormaps["viridis"](s)[:3]) * 255).round().astype(np.uint8)
 
 
 def accuracy_digits(error: np.ndarray) -> np.ndarray:
@@ -248,7 +253,6 @@ class RecordingWriter:
         name = run_name(keys, out_dir)
         self.rec.send_recording_name(name)
         self.rec.log(RUN_LABEL, rr.TextDocument(f"**{name}**", media_type=rr.MediaType.MARKDOWN), static=True)
-        self.colors = trial_colors(planned)
         self.time = rr.TimeColumn("time", duration=t)
         self.bar_width = np.full(t.shape, t[1] - t[0] if t.size > 1 else 1.0, dtype=np.float32)
         self.metrics: dict[str, list[np.ndarray]] = {name: [] for name in (*DIGITS_METRICS, *TORQUE_METRICS)}
@@ -271,7 +275,7 @@ class RecordingWriter:
     def add(self, trial: History) -> None:
         """Log one finished trial (a one-trial History)."""
         k = trial.first_trial
-        color = self.colors[min(k, self.n_trials) - 1]
+        color = trial_color(min(k, self.n_trials), self.n_trials)
         series = trial_series(trial)
         for name, values in series.items():
             for j in range(self.n):
@@ -307,7 +311,7 @@ class RecordingWriter:
                 for k, value in digits:
                     self.rec.log(f"per_trial/digits_{name}/joint_{j + 1}/{trial_label(k, self.n_trials)}",
                                  rr.BarChart([value], abscissa=[k], widths=[DIGITS_BAR_WIDTH],
-                                             color=self.colors[min(k, self.n_trials) - 1]), static=True)
+                                             color=trial_color(min(k, self.n_trials), self.n_trials)), static=True)
         return [finish(self.rec, self.file).name], {"rrd_footer": self.footer}
 
     def abort(self) -> None:

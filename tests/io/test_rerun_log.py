@@ -1,10 +1,11 @@
 import subprocess
 
 import numpy as np
+import pytest
 from rerun.chunk import RrdReader
 
 from flexilc.io.parquet import read_errors, read_summary, write_history
-from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_colors, trial_path, write_recording
+from flexilc.io.rerun_log import RUN_LABEL, TRIAL_SERIES, run_name, trial_color, trial_path, write_recording
 from flexilc.run.driver import run_trials
 from tests.helpers.experiments import setup_for
 from tests.helpers.recordings import blueprint_views, read_series
@@ -55,7 +56,7 @@ def test_series_carry_the_trial_in_name_and_colour(tmp_path):
             names[ent] = rb.column("SeriesLines:names").to_pylist()[0][0]
             colors[ent] = rb.column("SeriesLines:colors").to_pylist()[0][0]
     assert names == {f"trials/e_q/joint_1/00{k}": f"trial {k} · joint 1" for k in (1, 2, 3)}
-    expected = trial_colors(3)
+    expected = np.array([trial_color(k, 3) for k in (1, 2, 3)])
     for k in (1, 2, 3):  # viridis from dark blue to yellow
         assert rgb(colors[f"trials/e_q/joint_1/00{k}"]) == expected[k - 1].tolist()
     assert expected[0, 2] > expected[0, 1] and expected[2, 0] > 200 and expected[2, 1] > 200
@@ -92,7 +93,7 @@ def test_per_trial_bars_are_digits_of_accuracy_in_the_trials_colours_and_the_run
         if ent == RUN_LABEL:
             text = rb.column("TextDocument:text").to_pylist()[0][0]
     digits = -np.log10(h.max_abs("e_q")[:, 1])  # taller is a smaller error
-    colors = trial_colors(3)
+    colors = np.array([trial_color(k, 3) for k in (1, 2, 3)])
     assert bars == {f"per_trial/digits_max_abs_e_q/joint_2/00{k}": ([k], [digits[k - 1]], colors[k - 1].tolist())
                     for k in (1, 2, 3)}
     assert text == f"**{run_name(s.keys, run_dir)}**" and "7_learner=third_order" in text
@@ -123,3 +124,15 @@ def test_the_torque_limits_and_the_saturated_fraction_are_logged_as_the_summary_
     free = setup_for("sim.T=0.2", "trials=1")
     (tmp_path / "free").mkdir()
     assert not any(e.startswith("limits/") for e in read_series(write_recording(tmp_path / "free", free.run(), free.keys)))
+
+
+@pytest.mark.parametrize("n_trials", [1, 2, 7, 30, 1000])
+def test_each_trials_colour_is_its_place_on_viridis_from_first_to_last(n_trials):
+    """trial_color(k, K) is viridis at np.linspace(0, 1, K)[k − 1], bit for bit, one trial at a time (a run planned
+    for 10⁹ trials built a table of 10⁹ colours before its first trial)."""
+    from matplotlib import colormaps
+    s = np.linspace(0.0, 1.0, n_trials) if n_trials > 1 else np.zeros(1)
+    table = (colormaps["viridis"](s)[:, :3] * 255).round().astype(np.uint8)
+    np.testing.assert_array_equal(np.array([trial_color(k, n_trials) for k in range(1, n_trials + 1)]), table)
+    ends = [trial_color(1, 10**9).tolist(), trial_color(10**9, 10**9).tolist()]  # 10⁹ planned: the same two ends
+    assert ends == [table[0].tolist(), table[-1].tolist()] if n_trials > 1 else ends[0] == table[0].tolist()
