@@ -197,9 +197,10 @@ class TuneResult:
     storage: str
 
 
-def _study(optuna, name: str, storage, sampler):
+def _study(name: str, storage, sampler):
     """The study ``name`` in ``storage`` (created, or loaded to resume); a storage URL Optuna cannot open (no
     such dialect, not a URL, its driver not installed) is a :class:`ConfigError` naming it."""
+    import optuna
     from sqlalchemy.exc import SQLAlchemyError  # Optuna's RDB storage is SQLAlchemy's
 
     try:
@@ -234,7 +235,7 @@ def tune(name: str, budget: int | None = None, storage: str | None = None, prese
         journal = HeldJournal(Path(storage))
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=spec.sampler_seed, n_startup_trials=STARTUP_TRIALS)
-    study = _study(optuna, name, storage if journal is None else JournalStorage(journal), sampler)
+    study = _study(name, storage if journal is None else JournalStorage(journal), sampler)
     scorer, pending = Scorer(spec, workers), []
     if not study.trials:  # the shipped values first, so the best is never worse than what ships
         study.enqueue_trial(shipped(spec, scorer.config([])))

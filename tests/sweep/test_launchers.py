@@ -82,7 +82,7 @@ def test_parallel_launchers_give_the_basic_launchers_numbers(tmp_path, launcher,
 
 
 #: The lines of a job's .hydra files that name the launcher (its node, its choice, its override).
-LAUNCHER_LINES = re.compile(r"^ +(_target_: hydra\S*Launcher|n_jobs: -?\d+|- hydra/launcher=flexilc|- hydra.launcher.n_jobs=2|"
+LAUNCHER_LINES = re.compile(r"^ +(_target_: hydra\S*Launcher|n_jobs: (2|-1)|- hydra/launcher=flexilc|- hydra.launcher.n_jobs=2|"
                             r"hydra/launcher: (basic|flexilc))$")
 
 
