@@ -51,9 +51,15 @@ def save(fig: plt.Figure, out_dir: Path, stem: str) -> list[str]:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     names = []
+    # Lay the figure out once for both files: savefig(bbox_inches="tight") runs the constrained layout in a
+    # measuring draw of its own before each file's real draw; the box given instead is "tight"'s, the extent of
+    # the content padded by savefig.pad_inches (the same PNG, pixel for pixel, and the same PDF page).
+    fig.draw_without_rendering()
+    fig.set_layout_engine("none")
+    bbox = fig.get_tightbbox().padded(plt.rcParams["savefig.pad_inches"])
     for ext in ("png", "pdf"):
         image = io.BytesIO()  # rendered in memory: matplotlib's PDF writer hides a failed write behind an AttributeError
-        fig.savefig(image, format=ext, bbox_inches="tight")
+        fig.savefig(image, format=ext, bbox_inches=bbox)
         with atomic_path(out_dir / f"{stem}.{ext}") as tmp:
             tmp.write_bytes(image.getvalue())
         names.append(f"{stem}.{ext}")

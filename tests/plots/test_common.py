@@ -1,0 +1,41 @@
+"""The figure writer: both files from one layout, equal to what matplotlib's own "tight" save gives."""
+
+import io
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.image import imread
+
+from flexilc.plots.common import STYLE, log_y, save
+
+
+def _figure() -> plt.Figure:
+    """A figure like the convergence figures: constrained layout, log axis, a legend outside the axes."""
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(1, 2, figsize=(6, 2.5), layout="constrained")
+        k = np.arange(1, 31)
+        for ax in axes:
+            ax.semilogy(k, 0.24 * 0.8 ** k, marker="o", label="a long learner name, joint 1")
+            ax.set_ylabel("max over t of |e_q| (rad)")
+            log_y(ax)
+        fig.suptitle("a title over both axes")
+        fig.legend(loc="outside right upper")
+    return fig
+
+
+def test_save_writes_the_png_savefig_tight_writes_and_a_pdf_of_the_same_page(tmp_path):
+    reference = _figure()
+    png, pdf = io.BytesIO(), io.BytesIO()
+    with plt.rc_context(STYLE):
+        reference.savefig(png, format="png", bbox_inches="tight")
+        reference.savefig(pdf, format="pdf", bbox_inches="tight")
+    plt.close(reference)
+    with plt.rc_context(STYLE):
+        names = save(_figure(), tmp_path, "fig")
+    assert names == ["fig.png", "fig.pdf"]
+    png.seek(0)
+    expected, written = imread(png), imread(tmp_path / "fig.png")
+    assert expected.shape == written.shape and np.array_equal(expected, written)
+    media_box = [line for line in pdf.getvalue().split(b"\n") if b"/MediaBox" in line]
+    assert media_box and media_box[0] in (tmp_path / "fig.pdf").read_bytes()
+    assert not plt.get_fignums()  # closed after saving
