@@ -65,6 +65,8 @@ APPLICATION_ID = "flexilc"
 REFERENCE_COLOR = [230, 60, 60]
 JOINT_COLORS = ([31, 119, 180], [255, 127, 14], [44, 160, 44], [214, 39, 40])  # matplotlib C0..C3
 LEGEND_MAX_TRIALS = 10
+#: The trials' colour map, looked up once: ``colormaps[name]`` copies the map and its table on every lookup (0.2 ms).
+TRIAL_COLORMAP = colormaps["viridis"]
 TABS = ("errors", "inputs", "tracking", "rates", "step")
 RUN_LABEL = "run"  # entity of the markdown line naming the run
 RUN_LABEL_SHARE = 16  # height of each row of a tab against the line naming the run (1)
@@ -97,7 +99,7 @@ def trial_color(k: int, n_trials: int) -> np.ndarray:
         s = 0.0
     else:  # linspace: i times the step, its last point exactly 1
         s = 1.0 if k == n_trials else (k - 1) * (1.0 / (n_trials - 1))
-    return (np.asarray(colormaps["viridis"](s)[:3]) * 255).round().astype(np.uint8)
+    return (np.asarray(TRIAL_COLORMAP(s)[:3]) * 255).round().astype(np.uint8)
 
 
 def accuracy_digits(error: np.ndarray) -> np.ndarray:
