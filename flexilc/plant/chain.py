@@ -23,7 +23,10 @@ The chain is given as Pinocchio gives it (and the tests compare with ``pin.rnea`
 for each joint i, its placement in the frame of joint i − 1 (rotation and translation), its unit
 axis in its own frame, and the mass, centre of mass and inertia about the centre of mass of the
 body it moves, in that frame. :func:`flexilc.plant.planar.planar_chain` and :func:`flexilc.plant.urdf.urdf_chain`
-build one. State layout as for every plant: ``x = (q, dq, th, dth)``, each of length n.
+build one; a planar arm's is a :class:`~flexilc.plant.planar_kernel.PlanarElasticChain`, the same model
+simulated by the same algorithms in two dimensions (1.5–1.6× faster than this kernel for two and three
+links, about 2.2× and 3.1× the closed-form two-link trial). State layout as for every plant:
+``x = (q, dq, th, dth)``, each of length n.
 """
 
 from __future__ import annotations
@@ -203,45 +206,58 @@ def rigid_terms(p, x, W):
             W[j, W_M + i] = W[i, W_M + j]
 
 
+@njit(inline="always")
+def solve_elastic(p, off, x, u, W, b, m, ddq, ddth):
+    """The accelerations of the elastic chain from its rigid-body terms, for every chain kernel (inlined).
+
+    M ddq = K(θ − q) − F1 dq − b, solved by LDLᵀ in place (n divisions, no roots), and
+    J ddth = u − K(θ − q) − Fm dth. ``p[off:]`` holds J, K, F1, Fm (n each, n = ``p[0]``), x the state (4n,)
+    and u the torques (n,), N·m; row i of ``W`` holds b_i = (c + g)_i, N·m, in column ``b`` and M_ij, kg·m², for
+    j ≤ i in columns ``m + j`` (the lower triangle; the upper one is not read). Both are overwritten: L
+    below the diagonal of M's columns, 1/D in column ``b``. Outputs ddq and ddth (n,), rad/s².
+    """
+    n = int(p[0])
+    for i in range(n):
+        spring = p[off + n + i] * (x[2 * n + i] - x[i])
+        ddq[i] = spring - p[off + 2 * n + i] * x[n + i] - W[i, b]
+        ddth[i] = (u[i] - spring - p[off + 3 * n + i] * x[3 * n + i]) / p[off + i]
+    for i in range(n):  # M = L D Lᵀ: unit lower L below the diagonal of M's columns, 1/D into column b
+        for j in range(i):  # first L_ij d_j = M_ij − Σ_{k<j} L_ik d_k L_jk
+            s = W[i, m + j]
+            for k in range(j):
+                s -= W[i, m + k] * W[j, m + k]
+            W[i, m + j] = s
+        d = W[i, m + i]
+        for j in range(i):
+            lij = W[i, m + j] * W[j, b]
+            d -= lij * W[i, m + j]
+            W[i, m + j] = lij
+        W[i, b] = 1.0 / d
+    for i in range(n):  # L y = r, then Lᵀ ddq = D⁻¹ y
+        s = ddq[i]
+        for k in range(i):
+            s -= W[i, m + k] * ddq[k]
+        ddq[i] = s
+    for i in range(n - 1, -1, -1):
+        s = ddq[i] * W[i, b]
+        for k in range(i + 1, n):
+            s -= W[k, m + i] * ddq[k]
+        ddq[i] = s
+
+
 @njit_cached(error_model="numpy", fastmath={"contract"})
 def accel(p, x, u, ddq, ddth):
     """Link and rotor accelerations of the elastic chain for one state (same contract as
     :func:`flexilc.plant.two_link.accel`): x (4n,), u (n,) N·m, outputs ddq and ddth (n,) rad/s².
 
-    M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by LDLᵀ in place (n divisions, no roots)."""
+    M ddq = K(θ − q) − F1 dq − b with M and b from :func:`rigid_terms`, solved by :func:`solve_elastic`."""
     n = int(p[0])
     if n <= STACK_JOINTS:
         W = carray(_stack_doubles(n * (W_M + n)), (n, W_M + n))
     else:  # a longer chain's work array would crowd the stack (n = 1000 takes 8 MB)
         W = np.empty((n, W_M + n))
     rigid_terms(p, x, W)
-    off = HEAD + PER_JOINT * n
-    for i in range(n):
-        spring = p[off + n + i] * (x[2 * n + i] - x[i])
-        ddq[i] = spring - p[off + 2 * n + i] * x[n + i] - W[i, W_B]
-        ddth[i] = (u[i] - spring - p[off + 3 * n + i] * x[3 * n + i]) / p[off + i]
-    for i in range(n):  # M = L D Lᵀ: unit lower L below the diagonal of M's columns, 1/D into column W_B
-        for j in range(i):  # first L_ij d_j = M_ij − Σ_{k<j} L_ik d_k L_jk
-            s = W[i, W_M + j]
-            for k in range(j):
-                s -= W[i, W_M + k] * W[j, W_M + k]
-            W[i, W_M + j] = s
-        d = W[i, W_M + i]
-        for j in range(i):
-            lij = W[i, W_M + j] * W[j, W_B]
-            d -= lij * W[i, W_M + j]
-            W[i, W_M + j] = lij
-        W[i, W_B] = 1.0 / d
-    for i in range(n):  # L y = r, then Lᵀ ddq = D⁻¹ y
-        s = ddq[i]
-        for k in range(i):
-            s -= W[i, W_M + k] * ddq[k]
-        ddq[i] = s
-    for i in range(n - 1, -1, -1):
-        s = ddq[i] * W[i, W_B]
-        for k in range(i + 1, n):
-            s -= W[k, W_M + i] * ddq[k]
-        ddq[i] = s
+    solve_elastic(p, HEAD + PER_JOINT * n, x, u, W, W_B, W_M, ddq, ddth)
 
 
 def _per_joint(name: str, value, n: int, positive: bool, size: str = "", none: str = "") -> tuple:

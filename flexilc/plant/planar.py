@@ -12,11 +12,12 @@ from __future__ import annotations
 import numpy as np
 
 from flexilc.errors import ConfigError
-from flexilc.plant.chain import ElasticChain, _per_joint, torque_limits
+from flexilc.plant.chain import _per_joint, torque_limits
+from flexilc.plant.planar_kernel import PlanarElasticChain
 
 
 def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, F1=0.0, Fm=0.0,  # noqa: E741
-                 u_max=None) -> ElasticChain:
+                 u_max=None) -> PlanarElasticChain:
     """An n-link planar elastic-joint arm.
 
     Parameters
@@ -52,6 +53,6 @@ def planar_chain(n: int, m, L, g: float = 9.8, lc=None, I=0.0, J=5.0, K=1000.0, 
     inertia = np.zeros((n, 3, 3))
     inertia[:, 2, 2] = I
     axis = np.tile([0.0, 0.0, 1.0], (n, 1))
-    return ElasticChain(rotation=np.tile(np.eye(3), (n, 1, 1)), translation=translation, axis=axis, mass=m, com=com,
+    return PlanarElasticChain(rotation=np.tile(np.eye(3), (n, 1, 1)), translation=translation, axis=axis, mass=m, com=com,
                         inertia=inertia, g_world=np.array([0.0, -g, 0.0]), J=J, K=K, F1=F1, Fm=Fm, u_max=u_max,
                         name="planar_chain")
