@@ -31,11 +31,12 @@ def test_save_writes_the_png_savefig_tight_writes_and_a_pdf_of_the_same_page(tmp
         reference.savefig(pdf, format="pdf", bbox_inches="tight")
     plt.close(reference)
     with plt.rc_context(STYLE):
-        names = save(_figure(), tmp_path, "fig")
+        fig = _figure()
+        names = save(fig, tmp_path, "fig")
     assert names == ["fig.png", "fig.pdf"]
     png.seek(0)
     expected, written = imread(png), imread(tmp_path / "fig.png")
     assert expected.shape == written.shape and np.array_equal(expected, written)
     media_box = [line for line in pdf.getvalue().split(b"\n") if b"/MediaBox" in line]
     assert media_box and media_box[0] in (tmp_path / "fig.pdf").read_bytes()
-    assert not plt.get_fignums()  # closed after saving
+    assert not plt.fignum_exists(fig.number)  # closed after saving
