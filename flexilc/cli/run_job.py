@@ -189,7 +189,7 @@ class RunTask:
     quiet: bool = False
 
     def __call__(self, cfg: DictConfig) -> dict:
-        from flexilc.io.parquet import read_summary
+        from flexilc.io.parquet import first_trial_max_abs_e_q
 
         hydra = HydraConfig.get()
         out_dir = Path(hydra.runtime.output_dir)
@@ -206,8 +206,7 @@ class RunTask:
             print(f"flexilc: {info['learner']}/{info['scenario']}: {K} trials complete, "
                   f"max|e_q| at trial {K} = {np.array2string(m, precision=4)} rad -> {out_dir}")
             return info
-        summary = read_summary(out_dir)
-        first = summary[summary.trial == 1].sort_values("joint").max_abs_e_q.to_numpy()
+        first = first_trial_max_abs_e_q(out_dir)
         print("\n".join(closing_lines(info, first, out_dir, rerun=bool(cfg.output.rerun))))
         return info
 

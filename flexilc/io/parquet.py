@@ -200,3 +200,13 @@ def read_errors(run_dir: Path) -> pd.DataFrame:
 def read_summary(run_dir: Path) -> pd.DataFrame:
     """summary.parquet of ``run_dir``, checked against :data:`~flexilc.io.schema.SUMMARY`."""
     return read_table(Path(run_dir) / SUMMARY_FILE, SUMMARY).to_pandas()
+
+
+def first_trial_max_abs_e_q(run_dir: Path) -> np.ndarray:
+    """max over t of |e_q| in trial 1 per joint, rad, shape (n,), from summary.parquet of ``run_dir`` (checked
+    as :func:`read_summary` checks it), read without pandas (0.3–0.7 s to import, which Arrow's ``to_numpy`` and
+    ``filter`` do): a single run's closing account needs no more. The table is one row per trial and joint."""
+    table = read_table(Path(run_dir) / SUMMARY_FILE, SUMMARY)
+    trial, joint, max_abs = (np.array(table.column(name).to_pylist()) for name in ("trial", "joint", "max_abs_e_q"))
+    first = trial == 1
+    return max_abs[first][np.argsort(joint[first], kind="stable")]

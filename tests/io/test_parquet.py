@@ -4,7 +4,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from flexilc.errors import ConfigError
-from flexilc.io.parquet import read_errors, read_summary, write_history
+from flexilc.io.parquet import first_trial_max_abs_e_q, read_errors, read_summary, write_history
 from flexilc.run.driver import run_trials
 from flexilc.run.history import SATURATION_TOL
 from tests.helpers.experiments import setup_for
@@ -29,6 +29,23 @@ def test_parquet_round_trip(tmp_path):
     assert len(summary) == 6
     got = summary.sort_values(["trial", "joint"])["max_abs_e_q"].to_numpy().reshape(3, 2)
     np.testing.assert_array_equal(got, h.max_abs("e_q"))
+
+
+def test_the_first_trials_error_per_joint_is_read_without_pandas(tmp_path):
+    """A single run's closing account reads trial 1's max|e_q| back from summary.parquet; pandas (0.3–0.7 s to
+    import) is not loaded for it, in a process that imports nothing else."""
+    import subprocess
+    import sys
+
+    s = setup_for("learner=third_order", "scenario=initial_error")
+    h = run_trials(s.loop, s.learner, s.scenario, 2, 0)
+    write_history(tmp_path, h, s.keys)
+    np.testing.assert_array_equal(first_trial_max_abs_e_q(tmp_path), h.max_abs("e_q")[0])
+    code = ("import sys; from flexilc.io.parquet import first_trial_max_abs_e_q\n"
+            f"print(first_trial_max_abs_e_q({str(tmp_path)!r}).tolist(), 'pandas' in sys.modules)")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == f"{h.max_abs('e_q')[0].tolist()} False", done.stdout
 
 
 def test_pandas_filters_read_one_trial(tmp_path):
