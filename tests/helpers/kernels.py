@@ -1,7 +1,7 @@
 """numba's kernels compiled before the first test, each once, half on each pytest-xdist worker.
 
 In a fresh clone numba's cache (``__pycache__`` beside each source) is empty and every kernel compiles
-on first use, 1-17 CPU-s each, about 120 CPU-s in all. Left to the tests, both workers compile the kernels
+on first use, 1-30 CPU-s each, about 150 CPU-s in all (the two halves 75 and 78 s in one process). Left to the tests, both workers compile the kernels
 every test needs at once (the two-link trial kernel, the Q-filter's), and child processes started early
 (``flexilc run`` in the end-to-end tests, four at a time) compile them again. ``tests/conftest.py`` runs
 :func:`warm_up` on each worker after its collection and before it reports it: pytest-xdist hands out the first
@@ -25,15 +25,16 @@ def run(*overrides):
 
 
 HALVES = (
-    # the paper's arm (two-link kernel, cosine reference): the trial kernel, pd_q_first's Q-filter and its adjoint
-    # (the lifted analysis), the RK4 step's Jacobians and norm_optimal's Riccati sweep, the constrained QP
-    (run("learner=pd_q_first", "trials=2"),
-     ("the Q-filter's adjoint", lambda: ZeroPhaseLowPass(5.0, 2, 1e-3).adjoint(np.zeros((501, 2)))),
-     run("learner=norm_optimal", "trials=2"), run("experiment=limits_paper_arm", "trials=2")),
-    # the elastic chain (cosine reference; its Jacobians by the gradient law, which needs no Riccati sweep), the
-    # piecewise-polynomial references (septic) on the paper's arm and on the chain
+    # the paper's arm (two-link kernel, cosine reference): the trial kernel, pd_q_first's Q-filter, the RK4 step's
+    # Jacobians and norm_optimal's Riccati sweep, the constrained QP; the generic elastic chain's trial kernel (UR5)
+    (run("learner=pd_q_first", "trials=2"), run("learner=norm_optimal", "trials=2"),
+     run("experiment=limits_paper_arm", "trials=2"), run("experiment=urdf_ur5", "trials=1")),
+    # the planar chain's kernel (cosine reference; its Jacobians by the gradient law, which needs no Riccati sweep),
+    # the piecewise-polynomial references (septic) on the paper's arm and on the planar chain, the Q-filter's adjoint
+    # (the lifted analysis)
     (run("plant=planar_chain", "trials=1"), run("plant=planar_chain", "learner=gradient", "trials=2"),
-     run("reference=septic", "trials=1"), run("plant=planar_chain", "reference=septic", "trials=1")),
+     run("reference=septic", "trials=1"), run("plant=planar_chain", "reference=septic", "trials=1"),
+     ("the Q-filter's adjoint", lambda: ZeroPhaseLowPass(5.0, 2, 1e-3).adjoint(np.zeros((501, 2))))),
 )
 """Per worker, the jobs (name, call) whose kernels it compiles; the halves share no expensive kernel."""
 
