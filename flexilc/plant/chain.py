@@ -364,8 +364,9 @@ class ElasticChain:
             raise ConfigError(f"plant {self.name}: joint axes must be unit vectors")
         object.__setattr__(self, "J", _per_joint("J", self.J, n, True))
         object.__setattr__(self, "K", _per_joint("K", self.K, n, True))
-        object.__setattr__(self, "F1", _per_joint("F1", self.F1 or 0.0, n, False))
-        object.__setattr__(self, "Fm", _per_joint("Fm", self.Fm or 0.0, n, False))
+        for name in ("F1", "Fm"):  # () by default: no friction; an array, a list or a tuple of n or one
+            value = getattr(self, name)
+            object.__setattr__(self, name, _per_joint(name, value if np.size(value) else 0.0, n, False))
         object.__setattr__(self, "u_max", torque_limits(self.u_max, n))
         scale = max(1.0, np.abs(self.inertia).max())
         if not np.allclose(self.inertia, self.inertia.transpose(0, 2, 1), rtol=0, atol=1e-12 * scale):

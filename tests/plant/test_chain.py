@@ -161,6 +161,17 @@ def test_bad_urdf_settings_are_named(kwargs, named):
         urdf_chain(**args)
 
 
+def test_friction_is_taken_as_an_array_a_list_or_one_number_and_defaults_to_none():
+    """The Python API's F1 and Fm: a NumPy array (which has no truth value) as a list, one number for every joint,
+    nothing for no friction; a wrong count is one ConfigError naming the key."""
+    arm = planar_chain(**THREE_LINK, F1=np.array([0.1, 0.2, 0.3]), Fm=np.array([0.05]))
+    assert arm.F1 == (0.1, 0.2, 0.3) and arm.Fm == (0.05, 0.05, 0.05)
+    assert planar_chain(**THREE_LINK, F1=[0.1, 0.2, 0.3]).F1 == arm.F1
+    assert replace(arm, F1=(), Fm=np.array([])).F1 == (0.0,) * 3 and replace(arm, Fm=()).Fm == (0.0,) * 3
+    with pytest.raises(ConfigError, match=r"plant.F1 has 2 entries"):
+        replace(arm, F1=np.array([0.1, 0.2]))
+
+
 def test_urdf_arms_take_the_effort_limits_unless_given():
     """plant=urdf: u_max null is the URDF's effort limits of the kept joints (UR5: 150 N·m for the big three,
     28 N·m for the wrist), one number or one per kept joint overrides them, inf is no limit on a joint."""
