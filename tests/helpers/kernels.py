@@ -1,12 +1,12 @@
 """numba's kernels compiled before the first test, each once, half on each pytest-xdist worker.
 
 In a fresh clone numba's cache (``__pycache__`` beside each source) is empty and every kernel compiles
-on first use, 1-30 CPU-s each, about 150 CPU-s in all (the two halves 75 and 78 s in one process). Left to the tests, both workers compile the kernels
-every test needs at once (the two-link trial kernel, the Q-filter's), and child processes started early
-(``flexilc run`` in the end-to-end tests, four at a time) compile them again. ``tests/conftest.py`` runs
-:func:`warm_up` on each worker after its collection and before it reports it: pytest-xdist hands out the first
-test only once every worker has reported, so every test, and every child process, loads the kernels from the
-cache. With a warm cache each worker only loads them (about 1 s).
+on first use, 1-30 CPU-s each, about 150 CPU-s in all (the two halves 75 and 78 s in one process). Left to
+the tests, both workers compile the kernels every test needs at once (the two-link trial kernel, the
+Q-filter's), and child processes started early (``flexilc run`` in the end-to-end tests, four at a time)
+compile them again. ``tests/conftest.py`` runs :func:`warm_up` on each worker after its collection and before
+it reports it: pytest-xdist hands out the first test only once every worker has reported, so every test, and
+every child process, loads the kernels from the cache. With a warm cache each worker only loads them (about 1 s).
 """
 
 import sys
