@@ -50,8 +50,8 @@ def derivatives(y: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 def link_torque(plant, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
     """τ = M(q) ddq + c(q, dq) + g(q) + F1 dq along samples (N, n) of q (rad), dq, ddq; N·m, shape (N, n).
-    All samples at once by the plant's ``rigid_torque`` where it has one (the paper's arm), else sample by sample
-    from its ``mass_matrix`` and ``bias``."""
+    All samples at once by the plant's ``rigid_torque`` where it has one (the paper's arm, the chains), else sample
+    by sample from its ``mass_matrix`` and ``bias``."""
     if hasattr(plant, "rigid_torque"):
         tau = plant.rigid_torque(q, dq, ddq)
     else:

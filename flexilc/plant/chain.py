@@ -260,6 +260,24 @@ def accel(p, x, u, ddq, ddth):
     solve_elastic(p, HEAD + PER_JOINT * n, x, u, W, W_B, W_M, ddq, ddth)
 
 
+@njit_cached(error_model="numpy", fastmath={"contract"})
+def rigid_torques(p, q, dq, ddq, out):  # pragma: no cover - compiled
+    """τ_j = M(q_j) ddq_j + b(q_j, dq_j) into ``out`` for every sample j of q (rad), dq (rad/s) and ddq (rad/s²),
+    each of shape (N, n); N·m. :func:`rigid_terms` at each sample, in one compiled loop."""
+    N, n = q.shape
+    W = np.empty((n, W_M + n))
+    x = np.empty(2 * n)
+    for j in range(N):
+        for i in range(n):
+            x[i], x[n + i] = q[j, i], dq[j, i]
+        rigid_terms(p, x, W)
+        for i in range(n):
+            s = 0.0
+            for k in range(n):
+                s += W[i, W_M + k] * ddq[j, k]
+            out[j, i] = s + W[i, W_B]
+
+
 def _per_joint(name: str, value, n: int, positive: bool, size: str = "", none: str = "") -> tuple:
     """``value`` as n numbers (one number is for every joint); ``size`` says where n comes from; ``none``,
     if given, lets ``inf`` through and is what it means (``no limit``)."""
@@ -435,6 +453,15 @@ class ElasticChain:
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Gravity torques g(q), N·m, shape (n,)."""
         return self.bias(q, np.zeros(self.n_joints))
+
+    def rigid_torque(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """M(q) ddq + c(q, dq) + g(q) along samples (N, n) of q (rad), dq (rad/s) and ddq (rad/s²), all samples in
+        one compiled loop (:func:`rigid_torques`); N·m, shape (N, n): per sample :meth:`mass_matrix` @ ddq +
+        :meth:`bias` to rounding. :func:`flexilc.analysis.feasibility.link_torque` uses it."""
+        q, dq, ddq = (np.ascontiguousarray(a, dtype=np.float64).reshape(-1, self.n_joints) for a in (q, dq, ddq))
+        out = np.empty_like(q)
+        rigid_torques(self._packed, q, dq, ddq, out)
+        return out
 
     def rest_state(self, q0: np.ndarray) -> np.ndarray:
         """State at rest under gravity with links at ``q0``: th = q0 + K⁻¹ g(q0), shape (4n,)."""

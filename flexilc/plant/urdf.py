@@ -11,6 +11,8 @@ URDF's effort limits unless given (a joint whose URDF sets no positive, finite e
 
 from __future__ import annotations
 
+import os
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -30,17 +32,32 @@ def _pinocchio():
 
 
 def load_model(robot: str | None = None, path: str | None = None):
-    """Pinocchio model of an ``example-robot-data`` robot (by name) or of a URDF file (by path)."""
-    pin = _pinocchio()
+    """Pinocchio model of an ``example-robot-data`` robot (by name) or of a URDF file (by path): a copy of the
+    model this process read first (example-robot-data also loads the robot's meshes, about 0.7 s a load; a file is
+    read again when its modification time or size changes)."""
+    _pinocchio()
     if (robot is None) == (path is None):
         raise ConfigError("plant.model=urdf needs exactly one of plant.robot (an example-robot-data name) or plant.path")
     if path is not None:
         if not Path(path).is_file():
             raise ConfigError(f"plant.path: no URDF file at {path}")
-        try:
-            return pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as exc:
-            raise ConfigError(f"plant.path: Pinocchio cannot read {path}: {str(exc).splitlines()[0]}") from None
+        stat = os.stat(path)
+        return _urdf_model(str(path), stat.st_mtime_ns, stat.st_size).copy()
+    return _robot_model(robot).copy()
+
+
+@lru_cache(maxsize=16)
+def _urdf_model(path: str, mtime_ns: int, size: int):
+    """The model of the URDF file at ``path`` as it was at (``mtime_ns``, ``size``): the key of the cache."""
+    try:
+        return _pinocchio().buildModelFromUrdf(path)
+    except (RuntimeError, ValueError) as exc:
+        raise ConfigError(f"plant.path: Pinocchio cannot read {path}: {str(exc).splitlines()[0]}") from None
+
+
+@lru_cache(maxsize=16)
+def _robot_model(robot: str):
+    """The model of the example-robot-data robot ``robot``."""
     try:
         import example_robot_data
     except ImportError:

@@ -108,6 +108,22 @@ def test_link_accelerations_are_pinocchio_aba_to_1e_9(which, ur5, rng):
     assert worst <= 1e-9
 
 
+@pytest.mark.parametrize("which", ["planar3", "ur5", "random7"])
+def test_rigid_torque_of_all_samples_is_pinocchio_rnea_of_each(which, ur5, rng):
+    """The feasibility check's batched link torque M(q) ddq + c + g (one compiled loop over the samples) against
+    pin.rnea sample by sample, and against the chain's own mass_matrix @ ddq + bias (the planar arm's included:
+    its NumPy terms are the general chain's)."""
+    chain = {"planar3": lambda: planar_chain(**THREE_LINK), "ur5": lambda: ur5, "random7": lambda: random_chain(rng, 7)}[which]()
+    model = load_model(robot="ur5") if which == "ur5" else pinocchio_model(chain)
+    data, n = model.createData(), chain.n_joints
+    q, dq, ddq = rng.uniform(-np.pi, np.pi, (40, n)), rng.uniform(-3, 3, (40, n)), rng.uniform(-10, 10, (40, n))
+    tau = chain.rigid_torque(q, dq, ddq)
+    assert tau.shape == (40, n)
+    np.testing.assert_allclose(tau, [pin.rnea(model, data, *row) for row in zip(q, dq, ddq, strict=True)], rtol=0, atol=1e-9)
+    per_sample = [chain.mass_matrix(q[j]) @ ddq[j] + chain.bias(q[j], dq[j]) for j in range(40)]
+    np.testing.assert_allclose(tau, per_sample, rtol=1e-12, atol=1e-12)
+
+
 def test_an_asymmetric_inertia_is_refused(rng):
     chain = random_chain(rng, 2)
     inertia = chain.inertia.copy()
@@ -146,6 +162,24 @@ def test_a_urdf_file_by_path_is_the_same_arm_as_by_name(ur5):
     by_path = urdf_chain(J=ur5.J, K=ur5.K, path=str(path))
     assert by_path.n_joints == 6
     np.testing.assert_array_equal(by_path.kernel_params(), ur5.kernel_params())
+
+
+def test_a_urdf_is_read_once_per_version_of_its_file_and_each_caller_gets_its_own_model(tmp_path):
+    import example_robot_data
+
+    sub = "ur_description/urdf/ur5_robot.urdf"
+    text = (Path(example_robot_data.getModelPath(sub)) / sub).read_text()
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    first, again = load_model(path=str(path)), load_model(path=str(path))
+    assert first == again and first is not again  # equal copies of one read
+    first.inertias[2].mass = 99.0  # a caller's change stays its own
+    assert load_model(path=str(path)).inertias[2].mass == again.inertias[2].mass != 99.0
+    mass = again.inertias[2].mass
+    path.write_text(text.replace(f'<mass value="{mass:g}"', f'<mass value="{2 * mass:g}"', 1))
+    assert f'<mass value="{2 * mass:g}"' in path.read_text(), "the test must change the file"
+    assert load_model(path=str(path)).inertias[2].mass == pytest.approx(2 * mass)  # the new file is read
+    assert load_model(robot="ur5") == load_model(robot="ur5") and load_model(robot="ur5") is not load_model(robot="ur5")
 
 
 @pytest.mark.parametrize("kwargs,named", [
