@@ -24,8 +24,8 @@ for each joint i, its placement in the frame of joint i − 1 (rotation and tran
 axis in its own frame, and the mass, centre of mass and inertia about the centre of mass of the
 body it moves, in that frame. :func:`flexilc.plant.planar.planar_chain` and :func:`flexilc.plant.urdf.urdf_chain`
 build one; a planar arm's is a :class:`~flexilc.plant.planar_kernel.PlanarElasticChain`, the same model
-simulated by the same algorithms in two dimensions (1.5–1.6× faster than this kernel for two and three
-links, about 2.2× and 3.1× the closed-form two-link trial). State layout as for every plant:
+simulated by the same algorithms in two dimensions (1.5–1.7× faster than this kernel for two and three
+links, 2.2–2.5× and 3.1–3.3× the closed-form two-link trial, measured side by side). State layout as for every plant:
 ``x = (q, dq, th, dth)``, each of length n.
 """
 
