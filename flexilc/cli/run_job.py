@@ -93,21 +93,23 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None,
     return outcome, info
 
 
-def check_job(cfg: DictConfig, cache: dict) -> None:
+def check_job(cfg: DictConfig, cache: dict) -> dict[str, float]:
     """Every check of a job's values that :func:`execute` would make, without running it (the sweeper's
     check of each job before the first starts): the build's (:func:`flexilc.config.build.check_run`)
-    and the outputs' (:func:`check_outputs`), with what they compute once per sweep kept in ``cache``."""
+    and the outputs' (:func:`check_outputs`), with what they compute once per sweep kept in ``cache``.
+    Returns the job's outputs' sizes ({file name: bytes}, :func:`flexilc.experiment.sinks.disk_need`)."""
     from flexilc.config.build import check_run
 
-    check_run(cfg, cache)
-    check_outputs(cfg, cache)
+    samples, joints = check_run(cfg, cache)
+    return check_outputs(cfg, cache, samples, joints)
 
 
-def check_outputs(cfg: DictConfig, cache: dict) -> None:
+def check_outputs(cfg: DictConfig, cache: dict, samples: int, joints: int) -> dict[str, float]:
     """The checks of ``output.histories``, ``output.sinks`` and ``output.progress`` a run makes, once per
     distinct ``output`` node (its resolved values: each sink's class is imported and its parameters
-    bound) in ``cache``."""
-    from flexilc.experiment.sinks import check_sinks
+    bound) in ``cache``; returns the sizes of the files ({file name: bytes}) of ``cfg.trials`` trials of
+    ``samples`` samples × ``joints`` joints (:func:`flexilc.experiment.sinks.disk_need`), kept in ``cache`` too."""
+    from flexilc.experiment.sinks import check_sinks, disk_need
     from flexilc.io.parquet import check_histories
 
     key = ("output", repr(OmegaConf.to_container(cfg.output, resolve=True)))
@@ -116,20 +118,25 @@ def check_outputs(cfg: DictConfig, cache: dict) -> None:
         check_sinks(cfg.output)
         check_mode(cfg.output.progress)
         cache[key] = True
+    sized = (key, cfg.trials, samples, joints)
+    if sized not in cache:
+        cache[sized] = disk_need(cfg.output, cfg.trials, samples, joints)
+    return cache[sized]
 
 
-def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> None:
+def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> dict[str, float]:
     """Build job ``num`` of the sweep in ``sweep_dir`` from its config ``cfg``, with every check
     :func:`execute` makes before the first trial (the build's, :func:`check_outputs`), and keep the
     experiment for the job's run in this process (``hydra/launcher=flexilc`` checks a sweep's jobs so,
-    where they run: a build is the check, and the run builds nothing again). Raises ConfigError as
-    :func:`execute` would, keeping nothing."""
+    where they run: a build is the check, and the run builds nothing again). Returns the job's outputs'
+    sizes as :func:`check_job`; raises ConfigError as :func:`execute` would, keeping nothing."""
     from flexilc.experiment.experiment import Experiment
 
     jobs = sweep_jobs(sweep_dir)
     exp = Experiment.from_config(cfg, cache=jobs.cache)
-    check_outputs(cfg, jobs.checks)
+    sizes = check_outputs(cfg, jobs.checks, exp.loop.grid.n_samples, exp.loop.plant.n_joints)
     jobs.built[num] = exp
+    return sizes
 
 
 def refuse_used_run_dir(args: list[str]) -> None:

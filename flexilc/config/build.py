@@ -463,8 +463,9 @@ def build_run(cfg, cache: BuildCache | None = None) -> dict:
                 config=cfg, memory_budget_gb=cfg.sim.memory_budget_gb)
 
 
-def check_run(cfg, cache: dict) -> None:
-    """Every check of :func:`build_run`, cheaply, for the jobs of a sweep before the first one starts.
+def check_run(cfg, cache: dict) -> tuple[int, int]:
+    """Every check of :func:`build_run`, cheaply, for the jobs of a sweep before the first one starts; returns the
+    run's samples per trial and joints.
 
     What does not change from job to job is computed once and kept in ``cache`` (the caller's, one
     per sweep): the plant per distinct plant config (a URDF arm takes about a second to load) and
@@ -483,3 +484,4 @@ def check_run(cfg, cache: dict) -> None:
             cache[loop_key] = loop_step_limit(loop)
         return cache[loop_key]
     _learner(cfg, _loops(cfg, grid, cache[plant_key], feedforward=False, step_limit=step_limit)["nominal"])
+    return grid.n_samples, cache[plant_key].n_joints

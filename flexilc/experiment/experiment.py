@@ -183,14 +183,16 @@ class Experiment:
         """Feed ``trials`` (one-trial histories) to every output sink, then write the final run.json through
         ``record``; ``empty`` is the run's grid and reference, ``planned`` the trials the outputs are laid
         out for."""
-        from flexilc.experiment.sinks import build_sinks, check_disk, output_config
+        from flexilc.experiment.sinks import build_sinks, check_disk, disk_need, output_config
 
         out_dir = record.out_dir
         out_dir.mkdir(parents=True, exist_ok=True)
-        sinks = build_sinks(output_config(self.config, rerun, histories), out_dir, self.keys, empty, planned)
+        output = output_config(self.config, rerun, histories)
+        # before any sink opens a file, and before the first trial is simulated
+        check_disk(disk_need(output, planned, empty.t.size, empty.reference.shape[2]), out_dir, f"{planned} trials")
+        sinks = build_sinks(output, out_dir, self.keys, empty, planned)
         completed, last, files, added = 0, None, [], {}
         try:
-            check_disk(sinks, planned, out_dir)  # before the first trial is simulated
             for trial in trials:
                 trial = trial if trial.u_max is not None else replace(trial, u_max=empty.u_max)
                 for sink in sinks:

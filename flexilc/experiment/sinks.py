@@ -47,8 +47,9 @@ class Sink(Protocol):
     def abort(self) -> None:
         """Drop what was written (an error mid-run): no partial file is left behind."""
 
-    # Optional: ``disk_bytes(trials) -> {file name: bytes}``, about what the sink's files of ``trials`` trials
-    # take on disk, for :func:`check_disk` (a sink without it is counted as nothing).
+    # Optional, a static method of the class: ``disk_bytes(trials, samples, joints, **params) -> {file name:
+    # bytes}``, about what the sink's files take on disk for ``trials`` trials of ``samples`` samples × ``joints``
+    # joints with the entry's parameters ``params``, for :func:`disk_need` (a sink without it counts as nothing).
 
 
 def output_config(config: DictConfig | None, rerun: bool, histories: str) -> DictConfig:
@@ -129,15 +130,45 @@ def build_sinks(output: DictConfig, out_dir: Path, keys: dict, empty: History, p
     return sinks
 
 
-def check_disk(sinks: list[Sink], trials: int, out_dir: Path) -> None:
-    """Refuse, before the first trial, a run whose outputs would not fit the free space of ``out_dir``'s file
-    system: the sum of the sinks' ``disk_bytes(trials)`` (see :class:`Sink`), with the files named, against
-    ``shutil.disk_usage``. A run of a million samples a trial otherwise simulated for minutes and then stopped
-    on a full disk."""
-    sizes = {name: size for sink in sinks if hasattr(sink, "disk_bytes") for name, size in sink.disk_bytes(trials).items()}
-    need, free = sum(sizes.values()), shutil.disk_usage(out_dir).free
+def disk_need(output: DictConfig, trials: int, samples: int, joints: int) -> dict[str, float]:
+    """{file name: bytes}, about what the enabled sinks of ``output.sinks`` write for ``trials`` trials of ``samples``
+    samples × ``joints`` joints: each class's static ``disk_bytes`` with its entry's parameters (see :class:`Sink`),
+    computed from the config alone, before any sink is built."""
+    sizes: dict[str, float] = {}
+    for partial, _ in _entries(output).values():
+        estimate = getattr(partial.func, "disk_bytes", None)
+        if estimate is not None:
+            sizes.update(estimate(trials, samples, joints, **partial.keywords))
+    return sizes
+
+
+def check_disk(sizes: dict[str, float], out_dir: Path, what: str) -> None:
+    """Refuse, before the first trial, outputs of ``sizes`` ({file name: bytes}, :func:`disk_need`; summed over the
+    jobs of a sweep) that would not fit the free space of the file system of ``out_dir`` (or of its nearest existing
+    parent), ``shutil.disk_usage``'s; ``what`` says whose outputs they are ("30 trials", "the 128 jobs"). A run of a
+    million samples a trial otherwise simulated for minutes and then stopped on a full disk.
+
+    Raises
+    ------
+    ConfigError
+        One line with the files, the need, the free space and what to change.
+    """
+    existing = Path(out_dir).absolute()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    need, free = sum(sizes.values()), shutil.disk_usage(existing).free
     if need > free:
         files = ", ".join(f"{name} {size / GIB:.3g} GiB" for name, size in sizes.items() if size)
-        raise ConfigError(f"the outputs of {trials} trials would need about {need / GIB:.3g} GiB in {out_dir} "
+        raise ConfigError(f"the outputs of {what} would need about {need / GIB:.3g} GiB in {out_dir} "
                           f"({files}), {free / GIB:.3g} GiB free; leave run.rrd out (output.rerun=false), keep fewer "
                           "histories (output.histories=last or summary), raise sim.dt or shorten sim.T")
+
+
+def check_sweep_disk(per_job: list[dict[str, float]], sweep_dir: str) -> None:
+    """:func:`check_disk` of a sweep's jobs together: ``per_job``, each job's {file name: bytes}, summed per file
+    name against the free space of ``sweep_dir``'s file system (each job's own check sees only its files)."""
+    total: dict[str, float] = {}
+    for sizes in per_job:
+        for name, size in sizes.items():
+            total[name] = total.get(name, 0.0) + size
+    check_disk(total, Path(sweep_dir), f"the {len(per_job)} jobs")

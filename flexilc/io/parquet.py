@@ -147,11 +147,12 @@ class ParquetWriter:
             self._writer.write_table(table)
         self._pending.clear()
 
-    def disk_bytes(self, trials: int) -> dict[str, float]:
-        """About what errors.parquet of ``trials`` trials takes on disk (:data:`ERRORS_BYTES_PER_ROW`; the trials
-        ``histories`` keeps); summary.parquet is a few kB."""
-        kept = {"all": trials, "last": min(trials, 1), "summary": 0}[self.histories]
-        return {ERRORS_FILE: float(kept) * self.empty.t.size * self.empty.reference.shape[2] * ERRORS_BYTES_PER_ROW}
+    @staticmethod
+    def disk_bytes(trials: int, samples: int, joints: int, histories: str = "all") -> dict[str, float]:
+        """About what errors.parquet of ``trials`` trials of ``samples`` samples × ``joints`` joints takes on disk
+        (:data:`ERRORS_BYTES_PER_ROW`; the trials ``histories`` keeps); summary.parquet is a few kB."""
+        kept = {"all": trials, "last": min(trials, 1), "summary": 0}[check_histories(histories)]
+        return {ERRORS_FILE: float(kept) * samples * joints * ERRORS_BYTES_PER_ROW}
 
     def close(self) -> tuple[list[str], dict]:
         """Write what is held back and summary.parquet, rename the files into place; returns their names

@@ -270,9 +270,11 @@ class RecordingWriter:
                                                  colors=REFERENCE_COLOR, widths=2.0), static=True)
                 self.rec.send_columns(ent, indexes=[ends], columns=rr.Scalars.columns(scalars=np.full(2, sign * limit)))
 
-    def disk_bytes(self, trials: int) -> dict[str, float]:
-        """About what run.rrd of ``trials`` trials takes on disk (:data:`RRD_BYTES_PER_SAMPLE`)."""
-        return {RRD_FILE: float(trials) * self.t.size * self.n * RRD_BYTES_PER_SAMPLE}
+    @staticmethod
+    def disk_bytes(trials: int, samples: int, joints: int) -> dict[str, float]:
+        """About what run.rrd of ``trials`` trials of ``samples`` samples × ``joints`` joints takes on disk
+        (:data:`RRD_BYTES_PER_SAMPLE`)."""
+        return {RRD_FILE: float(trials) * samples * joints * RRD_BYTES_PER_SAMPLE}
 
     def add(self, trial: History) -> None:
         """Log one finished trial (a one-trial History)."""

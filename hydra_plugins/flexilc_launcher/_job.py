@@ -214,21 +214,20 @@ class JobRunner:
         cfg, task = cs.job(idx, values, [o for o in parsed if not o.is_hydra_override()])
         return cs, cfg, task, values
 
-    def check(self, idx: int, overrides: list[str]) -> bool:
+    def check(self, idx: int, overrides: list[str]) -> tuple[bool, dict[str, float]]:
         """flexilc's check of job ``idx``, raising its ConfigError: the job's experiment built and kept for
         its run in this process (:func:`flexilc.cli.run_job.build_job`; True), or beyond :data:`KEEP` kept
-        jobs, :func:`flexilc.cli.run_job.check_job` (False). Only the task's config is made (its run makes
-        the job's ``hydra`` node); the sweep directory is that of the job's choices."""
+        jobs, :func:`flexilc.cli.run_job.check_job` (False); with the job's outputs' sizes ({file name: bytes}).
+        Only the task's config is made (its run makes the job's ``hydra`` node); the sweep directory is that
+        of the job's choices."""
         from flexilc.cli.run_job import build_job, check_job, sweep_jobs
 
         _, choices, values = self.composer.split(overrides)
         cs = self.choice_set(choices)
         task = cs.task.job(values)
         if len(sweep_jobs(cs.sweep_dir).built) >= KEEP:
-            check_job(task, self._checks)
-            return False
-        build_job(task, cs.sweep_dir, idx)
-        return True
+            return False, check_job(task, self._checks)
+        return True, build_job(task, cs.sweep_dir, idx)
 
     def run(self, idx: int, overrides: list[str]) -> JobReturn:
         """Run job ``idx`` with ``overrides``: what :func:`hydra.core.utils.run_job` does for the basic

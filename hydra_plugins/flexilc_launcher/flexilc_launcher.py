@@ -101,18 +101,25 @@ class FlexilcLauncher(Launcher):
         """flexilc's check of every job of the sweep (numbered from 0), before the first runs, on the workers
         that will run them (:meth:`JobRunner.check <hydra_plugins.flexilc_launcher._job.JobRunner.check>`).
 
-        Raises the ConfigError of the first bad job with its number and overrides; a composition error as is.
+        Raises the ConfigError of the first bad job with its number and overrides; a composition error as is; the
+        ConfigError of :func:`flexilc.experiment.sinks.check_sweep_disk` when the jobs' outputs together would not fit.
         """
         from flexilc.errors import ConfigError
+        from flexilc.experiment.sinks import check_sweep_disk
 
         numbered = [(num, list(o)) for num, o in enumerate(jobs)]
-        _, failed = self._map("check", numbered)
+        checked, failed = self._map("check", numbered)
         if failed is not None:
             self.close()
             num, exc = failed
             if isinstance(exc, ConfigError):
                 raise ConfigError(f"job {num} ({' '.join(jobs[num])}): {exc}") from None
             raise exc
+        try:  # the jobs' outputs together against the sweep directory's free space
+            check_sweep_disk([checked[num][1] for num, _ in numbered], str(self.config.hydra.sweep.dir))
+        except ConfigError:
+            self.close()
+            raise
         self._checked = len(jobs)
 
     def launch(self, job_overrides: Sequence[Sequence[str]], initial_job_idx: int) -> Sequence[JobReturn]:
@@ -236,7 +243,7 @@ class _Workers:
                     del busy[pipe]
                     if not ok:
                         failed = (idx, value) if failed is None or idx < failed[0] else failed
-                    elif kind == "check" and value:
+                    elif kind == "check" and value[0]:  # (kept its build, the job's outputs' sizes)
                         self.held[idx] = pipe
                     results[idx] = value
                     hand_out(pipe)

@@ -9,7 +9,9 @@ overrides (``seed=3``, ``learner.B=[0.4]``) to a copy of it, which checks their 
 against the schema as composition does; then it runs flexilc's own checks of every value on the
 job's config (:func:`flexilc.cli.run_job.check_job`: the checks of a run's build and outputs, a
 plant built once per distinct plant config, no gravity feed-forward). A sweep with a bad key, group option or
-value in any job (``trials=5,0``) fails before any job runs, with one line naming the job; with
+value in any job (``trials=5,0``) fails before any job runs, with one line naming the job, and so does a sweep
+whose jobs' files together would not fit the free space of the sweep directory
+(:func:`flexilc.experiment.sinks.check_sweep_disk`); with
 ``max_batch_size`` set, every batch is checked before the first is launched. Launching is
 Hydra's launcher's, unchanged; a launcher with a ``check_jobs`` method (``hydra/launcher=flexilc``) makes
 the check itself, on the processes that run the jobs, and is closed when the sweep ends.
@@ -51,15 +53,18 @@ class FlexilcSweeper(BasicSweeper):
             return
         from flexilc.cli.run_job import check_job  # the numeric core, imported only when a sweep is checked
         from flexilc.errors import ConfigError
+        from flexilc.experiment.sinks import check_sweep_disk
 
         composer = JobComposer(self.hydra_context.config_loader, self.config)
         cache: dict = {}  # what check_job computes once per sweep (plants, RK4 step limits)
+        sizes = []
         for num, overrides in enumerate(jobs):
             cfg = composer.job(overrides)
             try:
-                check_job(cfg, cache)
+                sizes.append(check_job(cfg, cache))
             except ConfigError as exc:
                 raise ConfigError(f"job {num} ({' '.join(overrides)}): {exc}") from None
+        check_sweep_disk(sizes, str(self.config.hydra.sweep.dir))
 
     def sweep(self, arguments: list[str]) -> Any:
         try:

@@ -105,6 +105,30 @@ def test_a_misspelt_key_or_option_stops_the_sweep(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.is_dir()]
 
 
+@pytest.mark.e2e  # a sweep through flexilc run's entry point
+@pytest.mark.parametrize("launcher", [[], ["hydra/launcher=flexilc", "hydra.launcher.n_jobs=2"]], ids=["basic", "flexilc"])
+def test_a_sweep_whose_jobs_fit_the_disk_one_by_one_but_not_together_is_refused(tmp_path, capsys, monkeypatch, launcher):
+    """Four jobs of 2 trials keep 0.77 MB of errors.parquet each (3001 samples × 2 joints × 64 B a row): with 2 MB
+    free each fits and together they do not. The sweep is refused before any job starts, in one line naming the
+    jobs, the sum and the free space, whether the jobs are checked here (the basic launcher) or on the workers."""
+    from flexilc.experiment import sinks
+
+    real_usage = sinks.shutil.disk_usage
+    monkeypatch.setattr(sinks.shutil, "disk_usage", lambda path: real_usage(path)._replace(free=2_000_000))
+    out = tmp_path / "sweep"
+    code, err = cli(capsys, "run", "-m", *launcher, "seed=0,1,2,3", "trials=2", "output.rerun=false",
+                    "output.progress=never", f"hydra.sweep.dir={out}")
+    lines = [line for line in err.strip().splitlines() if line.startswith("flexilc: error")]
+    assert code == 2 and "Traceback" not in err, err
+    assert lines == [f"flexilc: error: the outputs of the 4 jobs would need about 0.00286 GiB in {out} (errors.parquet "
+                     "0.00286 GiB), 0.00186 GiB free; leave run.rrd out (output.rerun=false), keep fewer histories "
+                     "(output.histories=last or summary), raise sim.dt or shorten sim.T"], err
+    assert not out.exists() or not [p for p in out.iterdir() if p.is_dir()]
+    code, err = cli(capsys, "run", "-m", *launcher, "seed=0,1", "trials=2", "output.rerun=false",
+                    "output.progress=never", f"hydra.sweep.dir={tmp_path / 'two'}")
+    assert code == 0 and "2 jobs: 2 complete" in err, err  # 1.5 MB: two of them fit
+
+
 def test_the_sweeper_node_has_the_basic_sweepers_keys():
     node = OmegaConf.load(Path(CONFIG_DIR) / "hydra" / "sweeper" / "flexilc.yaml")
     assert set(node) == {f.name for f in dataclasses.fields(BasicSweeperConf)}
