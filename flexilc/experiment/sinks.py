@@ -49,7 +49,8 @@ class Sink(Protocol):
 
     # Optional, a static method of the class: ``disk_bytes(trials, samples, joints, **params) -> {file name:
     # bytes}``, about what the sink's files take on disk for ``trials`` trials of ``samples`` samples × ``joints``
-    # joints with the entry's parameters ``params``, for :func:`disk_need` (a sink without it counts as nothing).
+    # joints with those of the entry's parameters it names (all with ``**params``), for :func:`disk_need` (a sink
+    # without it counts as nothing).
 
 
 def output_config(config: DictConfig | None, rerun: bool, histories: str) -> DictConfig:
@@ -137,8 +138,11 @@ def disk_need(output: DictConfig, trials: int, samples: int, joints: int) -> dic
     sizes: dict[str, float] = {}
     for partial, _ in _entries(output).values():
         estimate = getattr(partial.func, "disk_bytes", None)
-        if estimate is not None:
-            sizes.update(estimate(trials, samples, joints, **partial.keywords))
+        if estimate is not None:  # given the entry's parameters it names (all of them if it takes **params)
+            named = inspect.signature(estimate).parameters
+            takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in named.values())
+            sizes.update(estimate(trials, samples, joints,
+                                  **{k: v for k, v in partial.keywords.items() if takes_any or k in named}))
     return sizes
 
 

@@ -53,6 +53,34 @@ class FullDisk:
         pass
 
 
+class SizedCsv(CsvSummary):
+    """CsvSummary with two parameters of its own and a size estimate that names only one of them."""
+
+    def __init__(self, out_dir, keys, columns=3, note=""):
+        super().__init__(out_dir, keys)
+
+    @staticmethod
+    def disk_bytes(trials, samples, joints, columns=3):
+        return {"summary.csv": 10.0 * trials * joints * columns}
+
+
+def test_the_outputs_sizes_come_from_the_configs_sinks_before_any_is_built():
+    """disk_need: each enabled sink's static estimate, given the parameters of its entry it names; errors.parquet
+    64 B and run.rrd 200 B a sample, joint and trial (the trials output.histories keeps); output.rerun=false
+    drops run.rrd."""
+    from flexilc.config.compose import compose_config
+    from flexilc.experiment.sinks import disk_need
+
+    extra = [f"+output.sinks.csv._target_={HERE}.SizedCsv", "+output.sinks.csv.columns=5", "+output.sinks.csv.note=hi"]
+    rows = 30 * 3001 * 2
+    assert disk_need(compose_config(extra).output, 30, 3001, 2) == {
+        "errors.parquet": 64.0 * rows, "run.rrd": 200.0 * rows, "summary.csv": 10.0 * 30 * 2 * 5}
+    assert disk_need(compose_config(["output.rerun=false", "output.histories=last"]).output, 30, 3001, 2) == {
+        "errors.parquet": 64.0 * 3001 * 2}
+    assert disk_need(compose_config(["output.histories=summary"]).output, 30, 3001, 2) == {
+        "errors.parquet": 0.0, "run.rrd": 200.0 * rows}
+
+
 @pytest.mark.e2e  # flexilc run through its entry point
 def test_a_sink_from_outside_writes_its_csv_beside_the_parquet_files(tmp_path, capsys):
     code, err = cli(capsys, "run", "trials=3", *QUIET, f"+output.sinks.csv._target_={HERE}.CsvSummary",
