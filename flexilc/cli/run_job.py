@@ -120,7 +120,7 @@ def check_outputs(cfg: DictConfig, cache: dict, samples: int, joints: int) -> di
         cache[key] = True
     sized = (key, cfg.trials, samples, joints)
     if sized not in cache:
-        cache[sized] = disk_need(cfg.output, cfg.trials, samples, joints)
+        cache[sized] = disk_need(check_sinks(cfg.output), cfg.trials, samples, joints)
     return cache[sized]
 
 

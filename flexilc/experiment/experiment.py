@@ -183,14 +183,15 @@ class Experiment:
         """Feed ``trials`` (one-trial histories) to every output sink, then write the final run.json through
         ``record``; ``empty`` is the run's grid and reference, ``planned`` the trials the outputs are laid
         out for."""
-        from flexilc.experiment.sinks import build_sinks, check_disk, disk_need, output_config
+        from flexilc.experiment.sinks import build_sinks, check_disk, check_sinks, disk_need, output_config
 
         out_dir = record.out_dir
         out_dir.mkdir(parents=True, exist_ok=True)
         output = output_config(self.config, rerun, histories)
+        entries = check_sinks(output)
         # before any sink opens a file, and before the first trial is simulated
-        check_disk(disk_need(output, planned, empty.t.size, empty.reference.shape[2]), out_dir, f"{planned} trials")
-        sinks = build_sinks(output, out_dir, self.keys, empty, planned)
+        check_disk(disk_need(entries, planned, empty.t.size, empty.reference.shape[2]), out_dir, f"{planned} trials")
+        sinks = build_sinks(output, entries, out_dir, self.keys, empty, planned)
         completed, last, files, added = 0, None, [], {}
         try:
             for trial in trials:

@@ -106,23 +106,26 @@ def _entries(output: DictConfig) -> dict:
     return entries
 
 
-def check_sinks(output: DictConfig) -> None:
-    """Refuse ``output.sinks`` entries that :func:`build_sinks` would refuse, building none."""
-    _entries(output)
-
-
-def build_sinks(output: DictConfig, out_dir: Path, keys: dict, empty: History, planned: int) -> list[Sink]:
-    """Every enabled sink of ``output.sinks``, in its order, for a run in ``out_dir`` (see :data:`STANDARD`).
+def check_sinks(output: DictConfig) -> dict:
+    """Refuse ``output.sinks`` entries that :func:`build_sinks` would refuse, building none; returns the enabled
+    entries, what :func:`build_sinks` and :func:`disk_need` take (resolving them costs about 3 ms).
 
     Raises
     ------
     ConfigError
         For an entry that cannot be built: no ``_target_``, no such class, a parameter it does not take.
     """
+    return _entries(output)
+
+
+def build_sinks(output: DictConfig, entries: dict, out_dir: Path, keys: dict, empty: History,
+                planned: int) -> list[Sink]:
+    """Every sink of ``entries`` (:func:`check_sinks` of ``output``), in its order, for a run in ``out_dir``
+    (see :data:`STANDARD`)."""
     given = {"out_dir": Path(out_dir), "keys": keys, "empty": empty, "planned": planned, "output": output}
     sinks: list[Sink] = []
     try:
-        for partial, standard in _entries(output).values():
+        for partial, standard in entries.values():
             sinks.append(partial(**{k: given[k] for k in standard}))
     except BaseException:
         for sink in sinks:
@@ -131,12 +134,12 @@ def build_sinks(output: DictConfig, out_dir: Path, keys: dict, empty: History, p
     return sinks
 
 
-def disk_need(output: DictConfig, trials: int, samples: int, joints: int) -> dict[str, float]:
-    """{file name: bytes}, about what the enabled sinks of ``output.sinks`` write for ``trials`` trials of ``samples``
-    samples × ``joints`` joints: each class's static ``disk_bytes`` with its entry's parameters (see :class:`Sink`),
-    computed from the config alone, before any sink is built."""
+def disk_need(entries: dict, trials: int, samples: int, joints: int) -> dict[str, float]:
+    """{file name: bytes}, about what the sinks of ``entries`` (:func:`check_sinks`) write for ``trials`` trials of
+    ``samples`` samples × ``joints`` joints: each class's static ``disk_bytes`` with its entry's parameters (see
+    :class:`Sink`), computed from the config alone, before any sink is built."""
     sizes: dict[str, float] = {}
-    for partial, _ in _entries(output).values():
+    for partial, _ in entries.values():
         estimate = getattr(partial.func, "disk_bytes", None)
         if estimate is not None:  # given the entry's parameters it names (all of them if it takes **params)
             named = inspect.signature(estimate).parameters

@@ -69,15 +69,15 @@ def test_the_outputs_sizes_come_from_the_configs_sinks_before_any_is_built():
     64 B and run.rrd 200 B a sample, joint and trial (the trials output.histories keeps); output.rerun=false
     drops run.rrd."""
     from flexilc.config.compose import compose_config
-    from flexilc.experiment.sinks import disk_need
+    from flexilc.experiment.sinks import check_sinks, disk_need
 
     extra = [f"+output.sinks.csv._target_={HERE}.SizedCsv", "+output.sinks.csv.columns=5", "+output.sinks.csv.note=hi"]
     rows = 30 * 3001 * 2
-    assert disk_need(compose_config(extra).output, 30, 3001, 2) == {
+    assert disk_need(check_sinks(compose_config(extra).output), 30, 3001, 2) == {
         "errors.parquet": 64.0 * rows, "run.rrd": 200.0 * rows, "summary.csv": 10.0 * 30 * 2 * 5}
-    assert disk_need(compose_config(["output.rerun=false", "output.histories=last"]).output, 30, 3001, 2) == {
+    assert disk_need(check_sinks(compose_config(["output.rerun=false", "output.histories=last"]).output), 30, 3001, 2) == {
         "errors.parquet": 64.0 * 3001 * 2}
-    assert disk_need(compose_config(["output.histories=summary"]).output, 30, 3001, 2) == {
+    assert disk_need(check_sinks(compose_config(["output.histories=summary"]).output), 30, 3001, 2) == {
         "errors.parquet": 0.0, "run.rrd": 200.0 * rows}
 
 
