@@ -54,14 +54,17 @@ def save(fig: plt.Figure, out_dir: Path, stem: str) -> list[str]:
     # Lay the figure out once for both files: savefig(bbox_inches="tight") runs the constrained layout in a
     # measuring draw of its own before each file's real draw; the box given instead is "tight"'s, the extent of
     # the content padded by savefig.pad_inches (the same PNG, pixel for pixel, and the same PDF page).
+    # The layout engine is then removed, not set to "none" (a placeholder engine, for which savefig draws each file
+    # twice), with the rc settings that would bring one back off (savefig restores the engine after each file).
     fig.draw_without_rendering()
-    fig.set_layout_engine("none")
     bbox = fig.get_tightbbox().padded(plt.rcParams["savefig.pad_inches"])
-    for ext in ("png", "pdf"):
-        image = io.BytesIO()  # rendered in memory: matplotlib's PDF writer hides a failed write behind an AttributeError
-        fig.savefig(image, format=ext, bbox_inches=bbox)
-        with atomic_path(out_dir / f"{stem}.{ext}") as tmp:
-            tmp.write_bytes(image.getvalue())
-        names.append(f"{stem}.{ext}")
+    with plt.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
+        for ext in ("png", "pdf"):
+            image = io.BytesIO()  # in memory: matplotlib's PDF writer hides a failed write behind an AttributeError
+            fig.savefig(image, format=ext, bbox_inches=bbox)
+            with atomic_path(out_dir / f"{stem}.{ext}") as tmp:
+                tmp.write_bytes(image.getvalue())
+            names.append(f"{stem}.{ext}")
     plt.close(fig)
     return names

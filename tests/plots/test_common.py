@@ -40,3 +40,13 @@ def test_save_writes_the_png_savefig_tight_writes_and_a_pdf_of_the_same_page(tmp
     media_box = [line for line in pdf.getvalue().split(b"\n") if b"/MediaBox" in line]
     assert media_box and media_box[0] in (tmp_path / "fig.pdf").read_bytes()
     assert not plt.fignum_exists(fig.number)  # closed after saving
+
+
+def test_save_draws_the_figure_once_for_its_layout_and_once_per_file(tmp_path):
+    fig = _figure()
+    draws = []
+    draw = fig.draw
+    fig.draw = lambda renderer: (draws.append(type(renderer).__name__), draw(renderer))
+    with plt.rc_context({**STYLE, "figure.autolayout": True}):  # a user's matplotlibrc must not bring a layout back
+        save(fig, tmp_path, "fig")
+    assert len(draws) == 3, draws  # a placeholder layout engine left on the figure makes savefig draw each file twice
