@@ -13,7 +13,8 @@ of :data:`RUN_COST` simulated alone, the same run in memory (``Experiment.run``)
 writes it (``Experiment.run_to``, summary only), and 128 experiments that differ only in ``seed`` built
 from one composition (the sweeper's :class:`~hydra_plugins.flexilc_sweeper.flexilc_sweeper.JobConfigs`,
 as a sweep's jobs are) with one :class:`~flexilc.config.build.BuildCache`. :func:`startup` times a
-whole ``flexilc run trials=1 output.rerun=false`` process against the imports every run needs.
+whole ``flexilc run trials=1 output.rerun=false`` process against the imports every run needs, and
+:func:`tune_cost` a whole ``flexilc tune`` study of :data:`TUNE_STUDY`.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from __future__ import annotations
 import ctypes
 import dataclasses
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -43,6 +45,10 @@ SEEDS = 128
 STARTUP_RUN = ("run", "trials=1", "output.rerun=false", "--quiet")
 #: The libraries every run imports (the compiled kernels, Hydra's composition, the Parquet writer): the floor of :func:`startup`.
 STARTUP_IMPORTS = "import numba, hydra, pyarrow.parquet"
+#: The study :func:`tune_cost` times (issue 19: 100 runs in at most 6 s).
+TUNE_STUDY = "pd_q_first_disturbance"
+#: ``flexilc`` as its console script runs it, for ``python -c`` (the arguments follow).
+ENTRY = "import sys; from flexilc.cli.app import main; sys.argv[0] = 'flexilc'; main()"
 
 
 def _compile_c(workdir: Path):
@@ -213,11 +219,10 @@ def startup(repeats: int = 3) -> dict:
     process that only imports :data:`STARTUP_IMPORTS` (``startup_imports_s``), s: medians of ``repeats``,
     alternately, after one untimed round (warm file and numba caches). Each run writes into a directory of
     its own, removed afterwards."""
-    entry = "import sys; from flexilc.cli.app import main; sys.argv[0] = 'flexilc'; main()"
     times: dict[str, list[float]] = {"run": [], "imports": []}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(repeats + 1):
-            for name, args in (("run", ["-c", entry, *STARTUP_RUN, f"hydra.run.dir={tmp}/{i}"]),
+            for name, args in (("run", ["-c", ENTRY, *STARTUP_RUN, f"hydra.run.dir={tmp}/{i}"]),
                                ("imports", ["-c", STARTUP_IMPORTS])):
                 t0 = time.perf_counter()
                 subprocess.run([sys.executable, *args], check=True, capture_output=True)
@@ -225,3 +230,21 @@ def startup(repeats: int = 3) -> dict:
                     times[name].append(time.perf_counter() - t0)
     return {"startup_run_s": round(float(np.median(times["run"])), 3),
             "startup_imports_s": round(float(np.median(times["imports"])), 3)}
+
+
+def tune_cost(budget: int, study: str = TUNE_STUDY) -> dict:
+    """Wall time of a fresh ``flexilc tune STUDY --budget BUDGET`` process, s (``tune_s``), with the best value it
+    found and the shipped parameters' value, rad (``tune_best_rad``, ``tune_shipped_rad``, from its closing line).
+    The study is new each time (its journal and preset in a temporary directory), so every bench times the same
+    ``budget`` runs from the study's sampler seed. Without Optuna (the tune extra) ``tune_s`` is None and
+    ``tune_skipped`` says why."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", ENTRY, "tune", study, "--budget", str(budget), "--out", tmp,
+                               "--progress", "never"], cwd=tmp, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+    found = re.search(r"best (\S+) rad against (\S+) rad shipped", done.stdout)
+    if done.returncode or found is None:
+        return {"tune_s": None, "tune_skipped": (done.stderr.strip() or done.stdout.strip()).splitlines()[-1]}
+    return {"tune_study": study, "tune_budget": budget, "tune_s": round(wall, 3),
+            "tune_best_rad": float(found[1]), "tune_shipped_rad": float(found[2])}

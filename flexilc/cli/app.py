@@ -53,6 +53,7 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
                                      "and joblib launchers, one after the other)."),
           seeds: int = typer.Option(32, min=1, help="Seeds per learner of --sweep (128 jobs by default)."),
           batch_seeds: int = typer.Option(128, min=0, help="Runs of the batch figures (0: leave them out)."),
+          tune_budget: int = typer.Option(100, min=0, help="Runs of the timed `flexilc tune` study (0: leave it out)."),
           overrides: list[str] = typer.Argument(None, help="Config overrides, e.g. sim.dt=0.0005")) -> None:
     """Time the simulation and print one JSON object (with --sweep: time a sweep).
 
@@ -60,10 +61,11 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
     n-link planar chain for n = 2 and 3 (`planar_chain_trial_ms`) and of the UR5 preset
     (`urdf_ur5_trial_ms`, with the urdf extra); what a 30-trial run costs against its kernel
     (`run_kernel_ratio`, `run_to_kernel_ratio`), 128 builds that differ in the seed
-    (`build_128_seeds_s`), BATCH_SEEDS runs as one flexilc.Batch against one after another (`batch_ratio`)
-    and a `flexilc run trials=1` process (`startup_run_s`). With --sweep: a sweep's wall
-    time with the basic, the flexilc and the joblib launcher, per job, whether the flexilc launcher's
-    summaries equal the basic launcher's, and the kernel compile cost. Either way `machine`: the cores and the
+    (`build_128_seeds_s`), BATCH_SEEDS runs as one flexilc.Batch against one after another (`batch_ratio`),
+    a `flexilc run trials=1` process (`startup_run_s`) and a `flexilc tune` study of TUNE_BUDGET runs
+    (`tune_s`, with the tune extra). With --sweep: a sweep's wall time with the basic, the flexilc and the
+    joblib launcher, per job, whether the flexilc launcher's summaries equal the basic launcher's, and the
+    kernel compile cost. Either way `machine`: the cores and the
     1-minute load average at the start and at the end."""
     from flexilc.apps.bench import machine
     load = os.getloadavg()[0]
@@ -72,7 +74,7 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
         print(json.dumps(sweep_bench(seeds) | {"machine": machine(load)}))
         return
     from flexilc.apps.bench import bench as run_bench
-    from flexilc.apps.bench import run_cost, startup, trial_ms
+    from flexilc.apps.bench import run_cost, startup, trial_ms, tune_cost
     from flexilc.experiment.experiment import Experiment
     try:
         setup = Experiment.from_overrides("learner=first_order", *(overrides or []))
@@ -97,6 +99,8 @@ def bench(repeats: int = typer.Option(50, min=5, help="Timed trials per kernel."
         from flexilc.apps.bench_batch import batch_cost
         result.update(batch_cost(overrides or [], seeds=batch_seeds, repeats=max(1, repeats // 25)))
     result.update(startup(max(1, repeats // 17)))
+    if tune_budget:
+        result.update(tune_cost(tune_budget))
     print(json.dumps(result | {"machine": machine(load)}))
 
 

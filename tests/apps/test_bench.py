@@ -25,9 +25,10 @@ def test_bench_reports_the_table_trial_time_and_its_ratio(default_setup):
 
 @pytest.fixture(scope="module")
 def printed():
-    """What one `flexilc bench --repeats 5 --batch-seeds 4` prints (the whole command, run once for the tests below)."""
+    """What one `flexilc bench --repeats 5 --batch-seeds 4 --tune-budget 3` prints (the whole command, run once for
+    the tests below)."""
     from tests.helpers.cli import cli_result
-    res = cli_result(None, "bench", "--repeats", "5", "--batch-seeds", "4")
+    res = cli_result(None, "bench", "--repeats", "5", "--batch-seeds", "4", "--tune-budget", "3")
     assert res.returncode == 0, res.stderr
     return json.loads(res.stdout)
 
@@ -64,3 +65,16 @@ def test_the_batch_figures_come_from_equal_histories(printed):
     assert printed["batch_equal"] is True and printed["batch_runs"] == 4
     assert abs(printed["batch_trial_ms"] * 120 / 1e3 - printed["batch_s"]) < 1e-3
     assert printed["batch_ratio"] > 0
+
+
+def test_the_tune_figure_times_a_new_study_of_the_budget_given(printed):
+    """Three runs of a study that starts from the shipped values: its best is no worse than what ships."""
+    from flexilc.apps.bench import TUNE_STUDY
+    assert printed["tune_study"] == TUNE_STUDY and printed["tune_budget"] == 3 and printed["tune_s"] > 0
+    assert 0 < printed["tune_best_rad"] <= printed["tune_shipped_rad"]
+
+
+def test_a_study_tune_cannot_run_is_named_not_timed():
+    from flexilc.apps.bench import tune_cost
+    cost = tune_cost(1, study="no_such_study")
+    assert cost["tune_s"] is None and "no_such_study" in cost["tune_skipped"]
