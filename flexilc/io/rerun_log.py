@@ -281,10 +281,11 @@ class RecordingWriter:
         k = trial.first_trial
         color = trial_color(min(k, self.n_trials), self.n_trials)
         series = trial_series(trial)
+        lines = [rr.SeriesLines(names=f"trial {k} · joint {j + 1}", colors=color) for j in range(self.n)]  # every signal's
         for name, values in series.items():
             for j in range(self.n):
                 ent = trial_path(name, j + 1, k, self.n_trials)
-                self.rec.log(ent, rr.SeriesLines(names=f"trial {k} · joint {j + 1}", colors=color), static=True)
+                self.rec.log(ent, lines[j], static=True)
                 self.rec.send_columns(ent, indexes=[self.time],
                                       columns=rr.Scalars.columns(scalars=np.ascontiguousarray(values[0, :, j])))
         self.rec.set_time("trial", sequence=k)
@@ -295,7 +296,9 @@ class RecordingWriter:
         self.metrics["rms_e_q"].append(trial.rms("e_q")[0])
         self.metrics["max_abs_u"].append(trial.max_abs_u[0])
         self.metrics["sat_frac"].append(trial.sat_frac[0])
-        self.rec.flush()  # to the file now: Rerun's buffer would otherwise grow with the trials
+        # To the file now (Rerun's buffer would otherwise grow with the trials), on Rerun's threads while the next
+        # trial runs: waiting for it took a sixth of a trial's logging. A failed write shows at the next check.
+        self.rec.flush(timeout_sec=0.0)
         self.file.check()
 
     def close(self) -> tuple[list[str], dict]:
