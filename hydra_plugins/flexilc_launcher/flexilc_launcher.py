@@ -45,7 +45,7 @@ from hydra.core.utils import JobReturn, JobStatus, configure_log, setup_globals
 from hydra.errors import HydraException
 from hydra.plugins.launcher import Launcher
 from hydra.types import HydraContext, TaskFunction
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.basecontainer import BaseContainer
 
 from hydra_plugins.flexilc_launcher._job import JobRunner
@@ -55,6 +55,10 @@ from hydra_plugins.flexilc_launcher._job import JobRunner
 #: 0.5 s of each worker's first job otherwise.
 PRELOAD = ["hydra_plugins.flexilc_launcher.flexilc_launcher", "flexilc.cli.run_job", "flexilc.experiment.experiment",
            "flexilc.config.build", "flexilc.io.parquet", "scipy.linalg", "numba.np.arraymath"]
+#: Loaded as well for a sweep that writes Rerun recordings (:func:`writes_rerun`): Rerun's SDK, and pandas, which
+#: pyarrow imports at a process's first ``pa.array`` (every Rerun log call converts through it): about 1 s of each
+#: worker's first job otherwise, and nothing a sweep without recordings needs.
+PRELOAD_RERUN = ["flexilc.io.rerun_log", "pandas"]
 
 #: A job for a worker: its number and its overrides.
 Job = tuple[int, list[str]]
@@ -88,7 +92,9 @@ class FlexilcLauncher(Launcher):
             else:
                 # Hydra's singletons but the resolvers, which are functions of this process: the worker registers its own
                 state = (Singleton.get_state()["instances"], self.hydra_context, self.task_function, self.config)
-                self._runs = _Workers(workers, state, runner, [overrides for _, overrides in jobs])
+                overrides = [o for _, o in jobs]
+                preload = PRELOAD + (PRELOAD_RERUN if writes_rerun(self.config, runner, overrides) else [])
+                self._runs = _Workers(workers, state, runner, overrides, preload)
         return self._runs
 
     def close(self) -> None:
@@ -145,6 +151,16 @@ class FlexilcLauncher(Launcher):
             raise
 
 
+def writes_rerun(config: DictConfig, runner: JobRunner, jobs: list[list[str]]) -> bool:
+    """Whether a job of the sweep (its ``overrides`` in ``jobs``, on the master ``config``) may write run.rrd:
+    ``output.rerun`` of the config or of a job's own overrides (a preset may set it too: only the preload
+    depends on this)."""
+    if OmegaConf.select(config, "output.rerun", default=False) is True:
+        return True
+    return any(o.key_or_group == "output.rerun" and o.value() is True
+               for overrides in jobs for o in runner.composer.split(overrides)[2])
+
+
 class _InProcess:
     """The jobs one by one in the launching process."""
 
@@ -171,13 +187,13 @@ class _InProcess:
 class _Workers:
     """``n`` worker processes forked from the fork server, each serving jobs over its own pipe (:func:`_serve`)."""
 
-    def __init__(self, n: int, state: tuple, runner: JobRunner, jobs: list[list[str]]):
-        """Start ``n`` workers with ``state``; while they start (the fork server loads the numeric core), this
+    def __init__(self, n: int, state: tuple, runner: JobRunner, jobs: list[list[str]], preload: list[str]):
+        """Start ``n`` workers with ``state``; while they start (the fork server loads the ``preload`` modules), this
         process composes the configs of the ``jobs``' sets of choices in their order (``runner``'s
         :meth:`~hydra_plugins.flexilc_launcher._job.JobRunner.choice_set`), and hands each worker those it
         made by then; a worker composes the others as it meets them."""
         context = multiprocessing.get_context("forkserver")
-        context.set_forkserver_preload(PRELOAD)
+        context.set_forkserver_preload(preload)  # the fork server's first start takes it (one per process)
         self.processes, self.pipes = [], []
         self.held: dict = {}  # {job number: the pipe of the worker that kept its build}
         multiprocessing.util.Finalize(self, _kill, args=(self.processes,), exitpriority=0)  # none outlives this process

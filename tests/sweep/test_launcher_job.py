@@ -183,3 +183,16 @@ def test_a_killed_worker_ends_the_sweep_with_one_line_and_no_process_left(tmp_pa
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 2 and "flexilc: error: hydra/launcher=flexilc: a worker ended (exit code -9) while on job" in err
     assert all(stat(w) is None or stat(w)[0] == "Z" for w in workers)  # the other one killed too
+
+
+def test_the_workers_preload_rerun_only_for_a_sweep_that_may_write_recordings(hydra_sweep):
+    from omegaconf import read_write
+
+    from hydra_plugins.flexilc_launcher.flexilc_launcher import writes_rerun
+    master, context, _ = hydra_sweep
+    runner = JobRunner(context, seen, master)
+    assert master.output.rerun is True and writes_rerun(master, runner, [["seed=0"]])  # conf/config.yaml's default
+    with read_write(master):
+        master.output.rerun = False
+    assert not writes_rerun(master, runner, [["seed=0"], ["learner=pd_q_first", "output.rerun=false"]])
+    assert writes_rerun(master, runner, [["seed=0"], ["learner=pd_q_first", "output.rerun=true"]])
