@@ -95,9 +95,10 @@ class ModelBasedILC:
         """The nominal model linearised for the trial that ran with input ``v`` (N·m, (N, n))."""
         if self.linearize == "once":
             if not self._once:
-                self._once.append(linearize_trial(self.model, self.model.initial_state(), np.zeros_like(v)))
+                self._once.append(linearize_trial(self.model, self.model.initial_state(), np.zeros_like(v),
+                                                  accelerations=False))
             return self._once[0]
-        return linearize_trial(self.model, self.model.initial_state(), v)
+        return linearize_trial(self.model, self.model.initial_state(), v, accelerations=False)  # Φ, Γ: e_q only
 
     def step(self, model: TrialModel, e_q: np.ndarray) -> np.ndarray:
         """The input change for the measured link error ``e_q`` (rad, (N, n)); N·m, (N, n)."""

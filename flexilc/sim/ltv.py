@@ -78,8 +78,11 @@ class TrialModel:
         return self.output_adjoint(np.broadcast_to(self.C, (self.n_samples, *self.C.shape)), w)
 
 
-def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 3e-4) -> TrialModel:
-    """Simulate ``loop`` from ``x0`` under ``v`` (N·m, (N, n)) and linearise the trial map along it.
+def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 3e-4,
+                    accelerations: bool = True) -> TrialModel:
+    """Simulate ``loop`` from ``x0`` under ``v`` (N·m, (N, n)) and linearise the trial map along it;
+    ``accelerations=False`` leaves out the measured link acceleration's Jacobians (``ddq_x``, ``ddq_v``: None),
+    a fifth of the work, for a user of Φ and Γ alone (the model-based learners, whose error is e_q).
 
     Raises
     ------
@@ -96,8 +99,10 @@ def linearize_trial(loop: ClosedLoop, x0: np.ndarray, v: np.ndarray, h: float = 
     p, fb, ref_p = loop.kernel_args
     v, kernels = loop.kernel_input(v), jacobian_kernels(loop)
     kernels.rk4_step_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, Phi, Gamma)
-    ddq_x, ddq_v = np.empty((N, n, nx)), np.empty((N, n, n))
-    kernels.accel_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, ddq_x, ddq_v)
+    ddq_x = ddq_v = None
+    if accelerations:
+        ddq_x, ddq_v = np.empty((N, n, nx)), np.empty((N, n, n))
+        kernels.accel_jacobians(p, fb, ref_p, result.x, v, loop.grid.dt, h, ddq_x, ddq_v)
     C = np.zeros((n, nx))
     C[:, :n] = np.eye(n)
     return TrialModel(Phi=Phi, Gamma=Gamma, C=C, trajectory=result, ddq_x=ddq_x, ddq_v=ddq_v)

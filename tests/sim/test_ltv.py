@@ -46,3 +46,16 @@ def test_a_torque_held_at_its_limit_does_not_respond_to_the_input():
     for i in range(2):
         assert np.all(m.Gamma[held[:, i], :, i] == 0)
         assert np.all(np.abs(m.Gamma[free[:, i], 6 + i, i]) > 0.5 * loop.grid.dt / loop.plant.J[i])
+
+
+@PAPER_ARM_JACOBIANS
+def test_without_the_accelerations_the_step_jacobians_are_the_same():
+    """``accelerations=False`` (the model-based learners' linearisation) leaves out ddq_x, ddq_v and nothing else."""
+    loop = setup_for("sim.T=0.5").nominal
+    v = np.outer(np.linspace(0, 1, loop.grid.n_samples), [0.2, -0.1])
+    full, bare = linearize_trial(loop, loop.initial_state(), v), linearize_trial(loop, loop.initial_state(), v,
+                                                                                 accelerations=False)
+    assert full.ddq_x.shape == (loop.grid.n_samples, 2, 8) and np.abs(full.ddq_x).max() > 0
+    assert bare.ddq_x is None and bare.ddq_v is None
+    np.testing.assert_array_equal(bare.Phi, full.Phi)
+    np.testing.assert_array_equal(bare.Gamma, full.Gamma)
