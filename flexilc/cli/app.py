@@ -6,6 +6,8 @@
 
 from __future__ import annotations
 
+import atexit
+import gc
 import json
 import os
 import sys
@@ -259,6 +261,10 @@ def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep di
 def main() -> None:
     """Console-script entry point."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here; the library itself picks no backend
+    # At exit, before the interpreter's last collections: they would walk every object of the run and its
+    # libraries, 0.2-0.35 s of each command's end; the files are closed by then. Registered once per process.
+    atexit.unregister(gc.freeze)
+    atexit.register(gc.freeze)
     try:
         app()
     except DivergenceError as exc:
