@@ -14,8 +14,9 @@ numba's own ``cache=True`` cannot serve a function made by a factory (the RK4 ke
 plant's ``accel`` and a reference's ``evaluate``, a reference's sampler): it keys a closure by a pickle
 of its closed-over values, which differs in every process, so each start recompiles (about 2 s) and
 adds files. :func:`cached_njit` keys the cache by the functions it is built around instead: one index
-file per set of them (``<function>-<their names>.nbi`` beside numba's usual files) and, in the key, the
-stamps of their source files (:func:`source_stamp`), so editing a plant or a reference recompiles.
+file per set of them (``<function>__<their names>-<line>.nbi``: the function's qualified name holds their names)
+and, in the key, the stamps of their source files (:func:`source_stamp`), so editing a plant or a reference
+recompiles.
 
 Every compiled function releases the GIL (:data:`DEFAULTS`, ``nogil=True``; the machine code is the same,
 only the call's wrapper differs): :class:`flexilc.experiment.batch.Batch` runs experiments on threads
@@ -31,7 +32,7 @@ import os
 import sys
 
 from numba import njit
-from numba.core.caching import FunctionCache, IndexDataCacheFile
+from numba.core.caching import FunctionCache
 
 #: Options every compiled function of flexilc gets unless it says otherwise; part of every cache key.
 DEFAULTS = {"nogil": True}
@@ -81,14 +82,12 @@ def source_stamp(func) -> str:
 
 
 class _BuiltAroundCache(HealingCache):
-    """A :class:`HealingCache` whose index file is named after ``name`` and whose key holds ``stamp``."""
+    """A :class:`HealingCache` whose key holds ``name`` and ``stamp`` (its index file is named after the function's
+    qualified name, which holds ``name``: :func:`cached_njit`)."""
 
     def __init__(self, py_func, name: str, stamp: str):
         self._around = f"{name}|{stamp}".encode()
         super().__init__(py_func)
-        self._cache_file = IndexDataCacheFile(cache_path=self._cache_path,
-                                              filename_base=f"{self._impl.filename_base}-{name}",
-                                              source_stamp=self._impl.locator.get_source_stamp())
 
     def _index_key(self, sig, codegen):
         digest = hashlib.sha256
@@ -99,8 +98,15 @@ class _BuiltAroundCache(HealingCache):
 def cached_njit(py_func, around, **options):
     """``njit(py_func, **DEFAULTS, **options)`` for a function a factory made around the numba functions ``around``
     (a plant's ``accel``, a reference's ``evaluate``, each defined in a module), cached on disk per
-    ``around``: their module and name name the index file, the stamps of their source files are in its key."""
+    ``around``: their module and name name the index file, the stamps of their source files are in its key.
+
+    The function's qualified name gets ``around``'s names too, and so its machine code's symbol: numba names a
+    symbol by the qualified name and a counter of the compiling process, so the same factory's kernel for two
+    plants, each compiled in a process of its own, could carry one name, and the second of the two loaded into a
+    process then ran the first's code (the paper arm's RK4-step Jacobians computed with the planar chain's step,
+    after a model-based run on the chain in the same process)."""
     name = "-".join(f"{f.py_func.__module__}.{f.py_func.__qualname__}".replace(".", "_") for f in around)
+    py_func.__qualname__ = f"{py_func.__qualname__}__{name}"
     dispatcher = njit(**{**DEFAULTS, **options})(py_func)
     dispatcher._cache = _BuiltAroundCache(py_func, name, "|".join(source_stamp(f) for f in around))
     return dispatcher

@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from flexilc.errors import LearnerError
 from flexilc.jit import njit_cached
@@ -126,7 +125,8 @@ def _make_jacobians(stages: Stages, cached) -> JacobianKernels:
     """The Jacobian kernels on ``stages``, compiled by ``cached``."""
     _closed_loop, _rk4_stages_2_to_4 = stages.closed_loop, stages.rk4_stages_2_to_4
 
-    @njit(error_model="numpy")  # a call, not inlined at its four sites: a quarter of the compile time, the same numbers
+    @cached  # a call, not inlined at its four sites: a quarter of the compile time, the same numbers; cached (and so
+    # named) per plant and reference like the kernels that call it, whose machine code would otherwise share its symbol
     def _rk4_step(p, fb, ref_p, t, x, vj, dt, out, k1, k2, k3, k4, xs, u, ua, ddq, ddth, qd, dqd, ddqd):
         """One RK4 step of the closed loop from (t, x) with held input vj (shape (1, n)); writes ``out``."""
         _closed_loop(p, fb, ref_p, t, x, vj, 0, k1, u, ua, ddq, ddth, qd, dqd, ddqd)

@@ -59,3 +59,27 @@ def test_without_the_accelerations_the_step_jacobians_are_the_same():
     assert bare.ddq_x is None and bare.ddq_v is None
     np.testing.assert_array_equal(bare.Phi, full.Phi)
     np.testing.assert_array_equal(bare.Gamma, full.Gamma)
+
+
+_PAPER_ARM_PHI = """
+import hashlib, sys, numpy as np
+from flexilc.experiment.experiment import Experiment
+from flexilc.sim.ltv import linearize_trial
+if sys.argv[1] == "chain first":
+    Experiment.from_overrides("plant=planar_chain", "learner=gradient", "trials=2", "sim.T=0.2").run()
+loop = Experiment.from_overrides("sim.T=0.2").nominal
+m = linearize_trial(loop, loop.initial_state(), np.zeros((loop.grid.n_samples, 2)))
+print(hashlib.sha256(m.Phi.tobytes() + m.Gamma.tobytes()).hexdigest())
+"""
+
+
+@PAPER_ARM_JACOBIANS
+def test_the_paper_arms_jacobians_do_not_depend_on_the_kernels_loaded_before():
+    """A factory's kernels for two plants are named apart in their machine code: in a process that ran a model-based
+    learner on the planar chain first, the paper arm's Φ and Γ are bit for bit those of a process that did not
+    (they were the chain's RK4 step's, Φ = I and Γ = 0, when both kernels' helper carried one symbol)."""
+    import subprocess
+    import sys
+    alone, after = (subprocess.run([sys.executable, "-c", _PAPER_ARM_PHI, order], capture_output=True, text=True,
+                                   check=True).stdout for order in ("alone", "chain first"))
+    assert len(alone.strip()) == 64 and after == alone
