@@ -6,8 +6,6 @@
 
 from __future__ import annotations
 
-import atexit
-import gc
 import json
 import os
 import sys
@@ -18,6 +16,7 @@ import typer
 from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
+from flexilc.cli.collector import fewer_collections, freeze_at_exit
 from flexilc.cli.hydra_entry import EXIT_DIVERGED, EXIT_USAGE, one_line, run_hydra
 from flexilc.errors import ConfigError, DivergenceError, OutputError
 
@@ -25,10 +24,6 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode="
                   help="Iterative learning control experiments on elastic-joint robot arms.")
 
 HYDRA_ARGS = {"allow_extra_args": True, "ignore_unknown_options": True, "help_option_names": []}
-#: Allocations between two of the collector's youngest collections while a command runs (Python's default 700):
-#: starting a run allocates millions of objects (the libraries' imports, Hydra's composition), and the 380
-#: collections that made were 0.19 s of a 1.5 s `flexilc run trials=1`, against 0.07 s in 26 at this threshold.
-GC_THRESHOLD = 10_000
 
 
 @app.command(context_settings=HYDRA_ARGS)
@@ -265,14 +260,10 @@ def view(paths: list[Path] = typer.Argument(..., help="Run directories, sweep di
 def main() -> None:
     """Console-script entry point."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here; the library itself picks no backend
-    # At exit, before the interpreter's last collections: they would walk every object of the run and its
-    # libraries, 0.2-0.35 s of each command's end; the files are closed by then. Registered once per process.
-    atexit.unregister(gc.freeze)
-    atexit.register(gc.freeze)
-    threshold = gc.get_threshold()
-    gc.set_threshold(GC_THRESHOLD, *threshold[1:])
+    freeze_at_exit()
     try:
-        app()
+        with fewer_collections():
+            app()
     except DivergenceError as exc:
         print(f"flexilc: diverged: {exc}", file=sys.stderr)
         raise SystemExit(EXIT_DIVERGED) from None
@@ -283,5 +274,3 @@ def main() -> None:
         where = f" {exc.filename}" if exc.filename else ""
         print(f"flexilc: error: cannot use{where}: {exc.strerror or exc}", file=sys.stderr)
         raise SystemExit(EXIT_USAGE) from None
-    finally:
-        gc.set_threshold(*threshold)

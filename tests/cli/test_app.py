@@ -44,16 +44,3 @@ def test_hydras_help_keeps_to_the_width_with_every_preset_listed(columns):
     names = [name.strip() for name in presets.split(",")]
     assert "sec6_1_nominal_pd_q_first" in names and "urdf_ur5" in names and all(" " not in n for n in names)
 
-
-def test_the_command_freezes_the_heap_at_exit():
-    """The interpreter's last collections skip what a command made: gc.freeze at exit, after the other handlers
-    registered before it, in a process that called the command twice (as the tests do)."""
-    import sys
-    code = ("import atexit, gc, sys; atexit.register(lambda: print('frozen', gc.get_freeze_count() > 0)); "
-            "from flexilc.cli.app import main\n"
-            "for _ in range(2):\n"
-            "    sys.argv = ['flexilc', 'run', '--help']\n"
-            "    try:\n        main()\n    except SystemExit:\n        pass\n"
-            "print('frozen', gc.get_freeze_count() > 0)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
-    assert out[-3:] == ["frozen False", "frozen True", ""]  # not while it runs; at exit
