@@ -35,9 +35,7 @@ def run(ctx: typer.Context, quiet: bool = typer.Option(False, "--quiet", help="O
     max|e_q| from trial 1 to the last, whether it fell or grew, and the commands that look at the
     run; `--quiet` prints one line."""
     from flexilc.cli.run_job import RunTask, refuse_used_run_dir
-    from hydra_plugins.flexilc_launcher.flexilc_launcher import start_early
     refuse_used_run_dir(list(ctx.args))
-    start_early(list(ctx.args))  # a sweep on hydra/launcher=flexilc: its workers' process loads while Hydra composes
     run_hydra(RunTask(quiet=quiet), list(ctx.args))
 
 

@@ -18,7 +18,6 @@ from flexilc.config.schema import ReproduceConfig
 from flexilc.errors import ConfigError
 from flexilc.experiment.saved import find_runs
 from flexilc.plots.trials import render_all
-from hydra_plugins.flexilc_launcher.flexilc_launcher import start_early
 
 PRESET_PREFIX = "sec6_"
 
@@ -92,8 +91,6 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
     presets = section6_presets(spec)
     runs_dir = out_dir / "runs"
     launcher = [] if any(arg.startswith("hydra/launcher=") for arg in extra) else ["hydra/launcher=flexilc"]
-    # the launcher's workers' process loads while Hydra composes, and matplotlib for the figures' pool it serves next
-    start_early(["-m", *launcher, *extra], also=["flexilc.plots.trials"])
     run_hydra(run_task, ["-m", *launcher, f"experiment={','.join(presets)}", f"hydra.sweep.dir={runs_dir}",
                             "hydra.sweep.subdir=${hydra.job.num}_${learner.name}_${scenario.name}",
                             "+hydra.callbacks.progress._target_=flexilc.cli.progress.RunProgress",

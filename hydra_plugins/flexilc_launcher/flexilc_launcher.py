@@ -31,7 +31,6 @@ conf/hydra/launcher/flexilc.yaml.
 from __future__ import annotations
 
 import multiprocessing
-import multiprocessing.forkserver
 import os
 import pickle
 import signal
@@ -152,23 +151,6 @@ class FlexilcLauncher(Launcher):
             self._runs = None
             runs.kill()
             raise
-
-
-def start_early(args: Sequence[str], also: Sequence[str] = ()) -> None:
-    """Start the fork server of a sweep on this launcher now, given its command line ``args`` (Hydra's: ``-m`` and
-    ``hydra/launcher=flexilc`` among them, else nothing happens), so that it loads :data:`PRELOAD` while this
-    process starts Hydra and composes the configs, instead of after: about a second of the sweep's start. With
-    Rerun's modules too (:data:`PRELOAD_RERUN`) unless ``args`` say ``output.rerun=false``; when a config turns
-    out otherwise (:func:`writes_rerun`), only the first job's start differs. ``also``: modules that this
-    process's later forkserver pools use (``flexilc reproduce``'s figures: the server outlives the sweep)."""
-    if (not {"-m", "--multirun"} & set(args) or "hydra/launcher=flexilc" not in args
-            or {"-h", "--help", "--hydra-help", "hydra.launcher.n_jobs=1"} & set(args)
-            or "forkserver" not in multiprocessing.get_all_start_methods()):
-        return
-    rerun = "output.rerun=false" not in {a.lower() for a in args}
-    preload = PRELOAD + (PRELOAD_RERUN if rerun else []) + list(also)
-    multiprocessing.get_context("forkserver").set_forkserver_preload(preload)
-    multiprocessing.forkserver.ensure_running()  # returns at once; the server loads, then serves the workers
 
 
 def writes_rerun(config: DictConfig, runner: JobRunner, jobs: list[list[str]]) -> bool:

@@ -197,24 +197,3 @@ def test_the_workers_preload_rerun_only_for_a_sweep_that_may_write_recordings(hy
     assert not writes_rerun(master, runner, [["seed=0"], ["learner=pd_q_first", "output.rerun=false"]])
     assert writes_rerun(master, runner, [["seed=0"], ["learner=pd_q_first", "output.rerun=true"]])
 
-
-def _fork_server_after(args: list[str], also: tuple = ()) -> str:
-    """The command line of the fork server a fresh process has after ``start_early(args, also)`` ('' for none)."""
-    import subprocess
-    import sys
-    code = ("import os, time; from hydra_plugins.flexilc_launcher.flexilc_launcher import start_early; "
-            f"start_early({args!r}, {also!r}); time.sleep(0.2); pid = os.getpid(); "
-            "kids = open(f'/proc/{pid}/task/{pid}/children').read().split(); "
-            "print(' '.join(open(f'/proc/{k}/cmdline').read().replace(chr(0), ' ') for k in kids))")
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
-
-
-def test_a_sweep_on_the_launcher_starts_its_fork_server_before_hydra_composes():
-    """`flexilc run -m hydra/launcher=flexilc …` starts the workers' fork server at once, loading the numeric core, and
-    Rerun's SDK unless the command says output.rerun=false; any other command line starts nothing."""
-    bare = _fork_server_after(["-m", "hydra/launcher=flexilc", "seed=0,1", "output.rerun=false"])
-    assert "multiprocessing.forkserver" in bare and "numba.np.arraymath" in bare and "flexilc.io.rerun_log" not in bare
-    assert "flexilc.io.rerun_log" in _fork_server_after(["-m", "hydra/launcher=flexilc", "seed=0,1"])
-    assert "flexilc.plots.trials" in _fork_server_after(["-m", "hydra/launcher=flexilc"], ("flexilc.plots.trials",))
-    for args in (["seed=0"], ["-m", "seed=0,1"], ["-m", "hydra/launcher=flexilc", "hydra.launcher.n_jobs=1", "seed=0,1"]):
-        assert _fork_server_after(args) == "", args
