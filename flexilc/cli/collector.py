@@ -1,4 +1,4 @@
-"""Python's garbage collector while a command, or a sweep's worker process, runs.
+"""Python's garbage collector while a flexilc command runs.
 
 Starting a run allocates millions of objects (the libraries' imports, Hydra's composition, the kernels'
 dispatchers), and at Python's default threshold (a collection of the youngest generation every 700 net
