@@ -17,6 +17,7 @@ def test_a_command_runs_with_the_higher_threshold_and_leaves_the_old_one_even_wh
     assert gc.get_threshold() == before
 
 
+@pytest.mark.e2e  # the flexilc command in a child process
 def test_the_command_freezes_the_heap_at_exit():
     """The interpreter's last collections skip what a command made: gc.freeze at exit, after the other handlers
     registered before it, in a process that called the command twice (as the tests do)."""
