@@ -115,12 +115,12 @@ def check_outputs(cfg: DictConfig, cache: dict, samples: int, joints: int) -> di
     key = ("output", repr(OmegaConf.to_container(cfg.output, resolve=True)))
     if key not in cache:
         check_histories(cfg.output.histories)
-        check_sinks(cfg.output)
+        entries = check_sinks(cfg.output)
         check_mode(cfg.output.progress)
-        cache[key] = True
+        cache[key] = entries  # resolved once: the sizes of every (trials, samples, joints) below come from them
     sized = (key, cfg.trials, samples, joints)
     if sized not in cache:
-        cache[sized] = disk_need(check_sinks(cfg.output), cfg.trials, samples, joints)
+        cache[sized] = disk_need(cache[key], cfg.trials, samples, joints)
     return cache[sized]
 
 

@@ -43,4 +43,3 @@ def test_hydras_help_keeps_to_the_width_with_every_preset_listed(columns):
     presets = re.search(r"experiment: (.*?)\nfeedback:", groups, re.S).group(1)
     names = [name.strip() for name in presets.split(",")]
     assert "sec6_1_nominal_pd_q_first" in names and "urdf_ur5" in names and all(" " not in n for n in names)
-
