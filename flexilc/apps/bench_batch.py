@@ -5,20 +5,19 @@ another in this process and as one :class:`~flexilc.Batch`, alternately (so mach
 and checks that the two give the same histories bit for bit.
 
 Both timings start from the same memory: the memory the previous one freed is first handed back to the
-system (glibc's ``malloc_trim``, :func:`release_memory`), so each faults its 1.9 GB of histories in (about
+system (glibc's ``malloc_trim``, :func:`flexilc.allocator.release_memory`), so each faults its 1.9 GB of histories in (about
 a second of the 128 runs on a 2-core VM). Without it the second of the two reuses what the first freed,
 and the comparison measures the allocator (each order showed 140 000 page faults against none).
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import hashlib
 import time
 
 import numpy as np
 
+from flexilc.allocator import release_memory
 from flexilc.run.history import TRIAL_ARRAYS
 
 #: The runs of :func:`batch_cost`: seeds 0 … SEEDS − 1.
@@ -35,14 +34,6 @@ def digest(history) -> str:
         h.update(a.tobytes())
     h.update(repr((history.outcome, sorted(history.keys.items()))).encode())
     return h.hexdigest()
-
-
-def release_memory() -> None:
-    """Hand the memory the allocator holds free back to the system (glibc's ``malloc_trim(0)``; nothing elsewhere)."""
-    name = ctypes.util.find_library("c")
-    libc = ctypes.CDLL(name) if name else None
-    if libc is not None and hasattr(libc, "malloc_trim"):
-        libc.malloc_trim(0)
 
 
 def batch_cost(overrides: list[str] | tuple = (), seeds: int = SEEDS, repeats: int = 3, workers: int | None = None) -> dict:

@@ -16,6 +16,7 @@ import typer
 from hydra.errors import HydraException
 from omegaconf.errors import OmegaConfBaseException
 
+from flexilc.allocator import keep_freed_memory
 from flexilc.cli.collector import fewer_collections, freeze_at_exit
 from flexilc.cli.hydra_entry import EXIT_DIVERGED, EXIT_USAGE, one_line, run_hydra
 from flexilc.errors import ConfigError, DivergenceError, OutputError
@@ -259,6 +260,7 @@ def main() -> None:
     """Console-script entry point."""
     os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files here; the library itself picks no backend
     freeze_at_exit()
+    keep_freed_memory()  # a run's arrays reuse the memory the last one freed (flexilc.allocator)
     try:
         with fewer_collections():
             app()
