@@ -45,12 +45,14 @@ def sweep_jobs(sweep_dir: str) -> SweepJobs:
     return _SWEEPS[sweep_dir]
 
 
-def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None, built=None) -> tuple[Outcome, dict]:
+def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None, built=None,
+            checks: dict | None = None) -> tuple[Outcome, dict]:
     """Run the experiment of ``cfg``, streaming its outputs into ``out_dir``.
 
     ``job`` (Hydra's job number and overrides) is kept in run.json; ``cache`` is the sweep's
     :class:`~flexilc.config.build.BuildCache`; ``built``, the experiment :func:`build_job` built and checked
-    from ``cfg`` (None: build it here). Returns how it ended and the final run.json content. Raises
+    from ``cfg`` (None: build it here), and ``checks`` what that check kept (:func:`checked_sinks`: the
+    sinks it resolved). Returns how it ended and the final run.json content. Raises
     ConfigError for bad values; run.json is written in every case: ``running`` first, then the final
     status once (:class:`~flexilc.experiment.record.RunRecord`).
     """
@@ -68,17 +70,19 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None,
     if exp is None:
         try:
             exp = Experiment.from_config(cfg, cache=cache)
-            check_sinks(cfg.output)
+            sinks = check_sinks(cfg.output)
         except ConfigError as exc:
             record.fail(str(exc))
             raise
+    else:
+        sinks = checked_sinks(cfg, {} if checks is None else checks)
     for message in exp.warnings:
         print(f"flexilc: warning: {message}", file=sys.stderr)
     with stop:  # a signal ends the run after the current trial; the writes complete
         try:
             with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
                 outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, histories=cfg.output.histories,
-                                     on_trial=lambda k: bar.update(), should_stop=stop, record=record)
+                                     on_trial=lambda k: bar.update(), should_stop=stop, record=record, sinks=sinks)
         except Exception as exc:  # the outputs were dropped; say so instead of leaving `running`
             record.fail(f"{type(exc).__name__}: {exc}")
             raise
@@ -109,19 +113,35 @@ def check_outputs(cfg: DictConfig, cache: dict, samples: int, joints: int) -> di
     distinct ``output`` node (its resolved values: each sink's class is imported and its parameters
     bound) in ``cache``; returns the sizes of the files ({file name: bytes}) of ``cfg.trials`` trials of
     ``samples`` samples × ``joints`` joints (:func:`flexilc.experiment.sinks.disk_need`), kept in ``cache`` too."""
-    from flexilc.experiment.sinks import check_sinks, disk_need
+    from flexilc.experiment.sinks import disk_need
+
+    key = _output_key(cfg)
+    entries = checked_sinks(cfg, cache, key)
+    sized = (key, cfg.trials, samples, joints)
+    if sized not in cache:
+        cache[sized] = disk_need(entries, cfg.trials, samples, joints)
+    return cache[sized]
+
+
+def _output_key(cfg: DictConfig) -> tuple[str, str]:
+    """The key of ``cfg``'s ``output`` node (its resolved values) in a checks cache."""
+    return "output", repr(OmegaConf.to_container(cfg.output, resolve=True))
+
+
+def checked_sinks(cfg: DictConfig, cache: dict, key: tuple[str, str] | None = None) -> dict:
+    """The checks of ``output.histories``, ``output.sinks`` and ``output.progress``, once per distinct ``output``
+    node (``key``, :func:`_output_key`) in ``cache``: the sinks' entries (:func:`flexilc.experiment.sinks.check_sinks`),
+    resolved once for the sizes of :func:`check_outputs` and for the job's run (about 3 ms each time)."""
+    from flexilc.experiment.sinks import check_sinks
     from flexilc.io.parquet import check_histories
 
-    key = ("output", repr(OmegaConf.to_container(cfg.output, resolve=True)))
+    key = _output_key(cfg) if key is None else key
     if key not in cache:
         check_histories(cfg.output.histories)
         entries = check_sinks(cfg.output)
         check_mode(cfg.output.progress)
-        cache[key] = entries  # resolved once: the sizes of every (trials, samples, joints) below come from them
-    sized = (key, cfg.trials, samples, joints)
-    if sized not in cache:
-        cache[sized] = disk_need(cache[key], cfg.trials, samples, joints)
-    return cache[sized]
+        cache[key] = entries
+    return cache[key]
 
 
 def build_job(cfg: DictConfig, sweep_dir: str, num: int) -> dict[str, float]:
@@ -203,7 +223,7 @@ class RunTask:
         num = hydra.job.get("num")
         sweep = sweep_jobs(str(hydra.sweep.dir)) if hydra.mode == RunMode.MULTIRUN else SweepJobs(None)
         outcome, info = execute(cfg, out_dir, job={"num": num, "overrides": list(hydra.overrides.task)},
-                                cache=sweep.cache, built=sweep.built.pop(num, None))
+                                cache=sweep.cache, built=sweep.built.pop(num, None), checks=sweep.checks)
         K = info["trials_completed"]
         if outcome.status == DIVERGED:
             raise DivergenceError(outcome.diverged_trial, outcome.diverged_t,

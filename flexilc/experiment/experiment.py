@@ -158,10 +158,12 @@ class Experiment:
 
     def run_to(self, out_dir: str | Path, rerun: bool = True, histories: str = "all",
                on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
-               record: RunRecord | None = None, **info) -> Outcome:
+               record: RunRecord | None = None, sinks: dict | None = None, **info) -> Outcome:
         """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
         grow with ``trials`` (the command line's path); returns how the run ended. ``record`` is
-        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first). Each trial's
+        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first); ``sinks``, the
+        entries :func:`~flexilc.experiment.sinks.check_sinks` returned for the config's ``output`` node when the
+        caller checked it already (a sweep's job: its check did), else they are resolved here. Each trial's
         saturated fraction counts against the true loop's torque limits (:attr:`History.u_max
         <flexilc.run.history.History.u_max>`)."""
         reference = sample_reference(self.loop)
@@ -175,20 +177,21 @@ class Experiment:
                 if on_trial is not None:
                     on_trial(trial.first_trial)
         empty = History.empty(self.loop.grid.t, reference, self.keys, u_max=self.loop.u_max)
-        self._write(record or RunRecord(out_dir), empty, counted(), outcome, rerun, histories, info, planned=self.trials)
+        self._write(record or RunRecord(out_dir), empty, counted(), outcome, rerun, histories, info, planned=self.trials,
+                    entries=sinks)
         return outcome
 
     def _write(self, record: RunRecord, empty: History, trials, outcome: Outcome, rerun: bool, histories: str,
-               info: dict, planned: int) -> list[str]:
+               info: dict, planned: int, entries: dict | None = None) -> list[str]:
         """Feed ``trials`` (one-trial histories) to every output sink, then write the final run.json through
         ``record``; ``empty`` is the run's grid and reference, ``planned`` the trials the outputs are laid
-        out for."""
+        out for, ``entries`` the output node's checked sinks (None: checked here)."""
         from flexilc.experiment.sinks import build_sinks, check_disk, check_sinks, disk_need, output_config
 
         out_dir = record.out_dir
         out_dir.mkdir(parents=True, exist_ok=True)
         output = output_config(self.config, rerun, histories)
-        entries = check_sinks(output)
+        entries = check_sinks(output) if entries is None else entries
         # before any sink opens a file, and before the first trial is simulated
         check_disk(disk_need(entries, planned, empty.t.size, empty.reference.shape[2]), out_dir, f"{planned} trials")
         sinks = build_sinks(output, entries, out_dir, self.keys, empty, planned)

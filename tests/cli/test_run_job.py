@@ -32,3 +32,19 @@ def test_a_sweep_over_seeds_builds_its_loops_once_and_writes_what_separate_runs_
         done = cli_result(capsys, "run", *common, *values, f"hydra.run.dir={alone}")
         assert done.returncode == 0, done.stderr
         assert pq.read_table(job).equals(pq.read_table(alone / "summary.parquet")), values
+
+
+def test_a_checked_sweep_resolves_its_output_sinks_once_for_every_job(capsys, tmp_path, monkeypatch):
+    """hydra/launcher=flexilc checks every job before the first runs (one worker: the jobs run in this process);
+    the sinks of the jobs' one output node are resolved by that check, once, and each run takes them from it."""
+    import flexilc.experiment.sinks as sinks
+
+    resolved = []
+    real = sinks.check_sinks
+    monkeypatch.setattr(sinks, "check_sinks", lambda output: resolved.append(1) or real(output))
+    done = cli_result(capsys, "run", "-m", "hydra/launcher=flexilc", "hydra.launcher.n_jobs=1", "trials=2", "sim.T=0.5",
+                      "output.rerun=false", "output.histories=summary", "seed=0,1,2", f"hydra.sweep.dir={tmp_path}",
+                      "hydra.sweep.subdir=${hydra.job.num}")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.parent.name for p in tmp_path.glob("*/summary.parquet")) == ["0", "1", "2"]
+    assert len(resolved) == 1, f"the sinks resolved {len(resolved)} times for three jobs"
