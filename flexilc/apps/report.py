@@ -185,10 +185,19 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[str]], threshold: float,
-                 window: tuple[float, float], figures: list[str], wall_s: float | None = None,
-                 also_shown: dict[str, list[str]] | None = None) -> tuple[Path, list[Claim]]:
-    """Write report.md into ``out_dir``; return its path and the claims.
+@dataclass
+class Report:
+    """What report.md says of a set of runs (:func:`judge`): the runs in the order of its per-run sections, the
+    claims and the lines of the sections that read the runs' tables."""
+    runs: list[SavedRun]
+    claims: list[Claim]
+    sections: list[str]
+
+
+def judge(runs: list[SavedRun], families: dict[str, list[str]], threshold: float, window: tuple[float, float],
+          also_shown: dict[str, list[str]] | None = None) -> Report:
+    """The claims of ``families`` on ``runs`` and the sections on the best learner per scenario and where each
+    run's remaining error sits; every table the report needs is read here.
 
     The per-run sections list the runs by scenario, then by learner: the ``families`` in the order of
     the claims table, then the ``also_shown`` learners, then any other learner by name.
@@ -200,22 +209,28 @@ def write_report(out_dir: Path, runs: list[SavedRun], families: dict[str, list[s
     for family, pair in families.items():
         claims += family_claims(family, index, pair, threshold)
     claims.append(eq8_claim(runs, families.get("paper", [])))
+    sections = ["## The best learner per scenario, and what its remaining error is", ""]
+    sections += best_learner_lines(runs, window[0])
+    sections += ["", "## Where the remaining error sits (last trial)", ""]
+    sections += [f"- `{r.learner}` / `{r.scenario}`: {where_error_sits(r, window)}" for r in runs]
+    return Report(runs, claims, sections)
+
+
+def write_report(out_dir: Path, report: Report, figures: list[str], wall_s: float | None = None) -> Path:
+    """Write report.md of ``report`` into ``out_dir``, with links to the ``figures`` (file names in
+    ``out_dir``/figures) and the wall time ``wall_s`` (s) it took; returns its path."""
     lines = ["# flexilc reproduce: the paper's section 6", ""]
     if wall_s is not None:
-        lines += [f"Wall time: {wall_s:.1f} s for {len(runs)} runs, figures and this report.", ""]
+        lines += [f"Wall time: {wall_s:.1f} s for {len(report.runs)} runs, figures and this report.", ""]
     lines += ["| claim of the paper | measured in this run | verdict |", "| --- | --- | --- |"]
-    lines += [f"| {_cell(c.claim)} | {_cell(c.measured)} | **{c.verdict}** |" for c in claims]
-    lines += ["", "## The best learner per scenario, and what its remaining error is", ""]
-    lines += best_learner_lines(runs, window[0])
-    lines += ["", "## Where the remaining error sits (last trial)", ""]
-    for r in runs:
-        lines.append(f"- `{r.learner}` / `{r.scenario}`: {where_error_sits(r, window)}")
+    lines += [f"| {_cell(c.claim)} | {_cell(c.measured)} | **{c.verdict}** |" for c in report.claims]
+    lines += ["", *report.sections]
     lines += ["", "## Figures", ""]
     for f in figures:
         if f.endswith(".png"):
             lines.append(f"- [{f}](figures/{f}) ([pdf](figures/{f[:-4]}.pdf))")
     lines += ["", "## Runs", ""]
-    lines += [f"- `{r.learner}` / `{r.scenario}`: `{r.path}` ({r.info['status']})" for r in runs]
+    lines += [f"- `{r.learner}` / `{r.scenario}`: `{r.path}` ({r.info['status']})" for r in report.runs]
     path = Path(out_dir) / "report.md"
     path.write_text("\n".join(lines) + "\n")
-    return path, claims
+    return path

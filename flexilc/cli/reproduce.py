@@ -10,14 +10,14 @@ from pathlib import Path
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from flexilc.apps.report import write_report
+from flexilc.apps.report import judge, write_report
 from flexilc.cli.hydra_entry import run_hydra
 from flexilc.cli.run_job import run_task
 from flexilc.config.compose import CONFIG_DIR
 from flexilc.config.schema import ReproduceConfig
 from flexilc.errors import ConfigError
 from flexilc.experiment.saved import find_runs
-from flexilc.plots.trials import render_all
+from flexilc.plots.trials import Drawing, render_all
 
 PRESET_PREFIX = "sec6_"
 
@@ -84,7 +84,8 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
 
     The sweep runs on flexilc's launcher (``hydra/launcher=flexilc``: warm workers, one per core; the runs'
     files are the basic launcher's, bit for bit in their Parquet tables) unless ``extra`` names a launcher,
-    and the figures are drawn one per core (:func:`flexilc.plots.trials.render_all`)."""
+    and the figures are drawn one per core (:class:`flexilc.plots.trials.Drawing`) while this process judges the
+    claims (:func:`flexilc.apps.report.judge`)."""
     started = time.perf_counter()
     spec = load_reproduce_config()
     check_reproduce_overrides(extra, spec)
@@ -97,9 +98,8 @@ def reproduce(out_dir: Path, extra: list[str]) -> tuple[Path, list, float]:
                             f"+hydra.callbacks.progress.total={len(presets)}", "hydra/hydra_logging=disabled",
                             "hydra/job_logging=disabled", *extra])
     runs = find_runs(runs_dir, report=skip_line)
-    fig_dir = out_dir / "figures"
-    files = render_all(runs, spec.groups, list(spec.shown_trials), fig_dir, workers=os.cpu_count() or 1)
+    with Drawing(runs, spec.groups, list(spec.shown_trials), out_dir / "figures", workers=os.cpu_count() or 1) as drawing:
+        report = judge(runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s), also_shown=spec.also_shown)
+        files = drawing.files()
     wall = time.perf_counter() - started
-    path, claims = write_report(out_dir, runs, spec.families, spec.threshold_rad, tuple(spec.tail_window_s),
-                                files, wall_s=wall, also_shown=spec.also_shown)
-    return path, claims, wall
+    return write_report(out_dir, report, files, wall_s=wall), report.claims, wall

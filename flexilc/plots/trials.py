@@ -82,7 +82,11 @@ def limited(run: SavedRun) -> bool:
 
 def torque_figure(runs: list[SavedRun], out_dir: Path, stem: str) -> list[str]:
     """Columns: joints. Top: the peak commanded |u| of each trial (N·m) against the drive's limit u_max
-    (dashed, where a joint has one); bottom: the fraction of each trial's samples where |u| > u_max (%)."""
+    (dashed, where a joint has one); bottom: the fraction of each trial's samples where |u| > u_max (%). Only
+    the ``runs`` whose drives had a limit (:func:`limited`) are drawn; without any, no figure (no file)."""
+    runs = [run for run in runs if limited(run)]
+    if not runs:
+        return []
     n_joints = int(runs[0].summary.joint.max())
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(2, n_joints, figsize=(4.2 * n_joints, 5.0), sharex=True, squeeze=False,
@@ -113,7 +117,9 @@ POOL_MIN_FIGURES = 2
 
 
 def figure_tasks(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int]) -> list[tuple]:
-    """The figures of :func:`render_all` in order, each as ``(draw, stem)``: ``draw(out_dir, stem)`` saves it."""
+    """The figures of :func:`render_all` in order, each as ``(draw, stem)``: ``draw(out_dir, stem)`` saves it
+    (and returns no file for a torque figure of runs without torque limits). Reads no table: what a figure
+    shows is read where it is drawn."""
     tasks = []
     by_scenario: dict[str, dict[str, SavedRun]] = {}
     for run in runs:
@@ -130,9 +136,7 @@ def figure_tasks(runs: list[SavedRun], families: dict[str, list[str]], trials: l
             if with_errors:
                 tasks.append((partial(error_time_figure, with_errors, trials), f"errors_{scenario}_{name}"))
             tasks.append((partial(convergence_figure, group), f"convergence_{scenario}_{name}"))
-            with_torque = [run for run in group if limited(run)]
-            if with_torque:
-                tasks.append((partial(torque_figure, with_torque), f"torque_{scenario}_{name}"))
+            tasks.append((partial(torque_figure, group), f"torque_{scenario}_{name}"))
         shown = [group for group in groups.values() if group]
         if len(shown) > 1:  # every learner of the scenario on one log axis
             tasks.append((partial(convergence_figure, [run for group in shown for run in group]),
@@ -146,28 +150,56 @@ def _draw(task: tuple, out_dir: Path) -> list[str]:
     return draw(out_dir, stem)
 
 
+class Drawing:
+    """The figures of :func:`render_all`, drawn while the caller goes on: ``with Drawing(...) as drawing:``, other
+    work, then ``drawing.files()`` waits for them and returns the written file names (PNGs first, then PDFs, in
+    the order of :func:`figure_tasks`).
+
+    ``workers`` > 1 draws them in that many processes, started at once (matplotlib's text layout makes a figure
+    about 0.5 s of CPU, so the 21 of ``flexilc reproduce`` take 10 s on one core); each loads its runs' tables
+    itself, and starting them costs about a second (each imports matplotlib and flexilc), so a pool is used
+    for at least :data:`POOL_MIN_FIGURES` figures per worker; otherwise ``files()`` draws them one after
+    another. The files are the same either way; a failed write raises in ``files()``. The drawing keeps
+    copies of the runs of its own (a :class:`SavedRun` keeps the tables it has read, and a task is pickled
+    when a worker takes it), so the caller may read the same runs meanwhile. Leaving the block waits for the
+    figures being drawn and drops those not started.
+    """
+
+    def __init__(self, runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path,
+                 workers: int = 1):
+        self.tasks = figure_tasks([SavedRun(run.path, run.info) for run in runs], families, trials)
+        self.out_dir, self.pool, self.pending = out_dir, None, []
+        workers = min(workers, len(self.tasks) // POOL_MIN_FIGURES)
+        if workers > 1:
+            # forkserver: the calling process may hold threads (Rerun's) that make a plain fork hang now and then
+            methods = multiprocessing.get_all_start_methods()
+            context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+            self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+            self.pending = [self.pool.submit(_draw, task, out_dir) for task in self.tasks]
+
+    def files(self) -> list[str]:
+        """The written file names, once every figure is drawn."""
+        if self.pool is None:
+            drawn = [_draw(task, self.out_dir) for task in self.tasks]
+        else:
+            drawn = [future.result() for future in self.pending]
+        files = [f for names in drawn for f in names]
+        return [f for f in files if f.endswith(".png")] + [f for f in files if f.endswith(".pdf")]
+
+    def __enter__(self) -> Drawing:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self.pool is not None:
+            self.pool.shutdown(wait=True, cancel_futures=True)
+
+
 def render_all(runs: list[SavedRun], families: dict[str, list[str]], trials: list[int], out_dir: Path,
                workers: int = 1) -> list[str]:
     """Per scenario and family (learners compared on one figure): both figures, named
     ``errors_<scenario>_<family>`` and ``convergence_<scenario>_<family>``, and the torque figure
     ``torque_<scenario>_<family>`` of the runs whose drives had a torque limit. A learner in no family,
     or the only one of its family among ``runs`` (a single run), gets figures named after it
-    (``errors_nominal_first_order``). Returns the written file names.
-
-    ``workers`` > 1 draws the figures in that many processes (matplotlib's text layout makes a figure
-    about 0.5 s of CPU, so the 21 of ``flexilc reproduce`` take 10 s on one core); each loads its runs'
-    tables itself, and starting them costs about a second (each imports matplotlib and flexilc), so a pool is
-    used for at least :data:`POOL_MIN_FIGURES` figures per worker. The files are the same either way; a failed
-    write raises in this process."""
-    tasks = figure_tasks(runs, families, trials)
-    workers = min(workers, len(tasks) // POOL_MIN_FIGURES)
-    if workers > 1:
-        # forkserver: the calling process may hold threads (Rerun's) that make a plain fork hang now and then
-        methods = multiprocessing.get_all_start_methods()
-        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            drawn = list(pool.map(_draw, tasks, [out_dir] * len(tasks)))
-    else:
-        drawn = [_draw(task, out_dir) for task in tasks]
-    files = [f for names in drawn for f in names]
-    return [f for f in files if f.endswith(".png")] + [f for f in files if f.endswith(".pdf")]
+    (``errors_nominal_first_order``). Returns the written file names; ``workers`` as :class:`Drawing` has them."""
+    with Drawing(runs, families, trials, out_dir, workers) as drawing:
+        return drawing.files()

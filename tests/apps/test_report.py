@@ -3,7 +3,7 @@
 import numpy as np
 from omegaconf import OmegaConf
 
-from flexilc.apps.report import CONDITIONAL, FAILS, HOLDS, family_claims, trials_to, write_report
+from flexilc.apps.report import CONDITIONAL, FAILS, HOLDS, family_claims, judge, trials_to, write_report
 from flexilc.experiment.record import write_run_info
 from flexilc.experiment.saved import find_runs
 from flexilc.io.parquet import write_history
@@ -52,7 +52,7 @@ def test_report_lists_runs_by_scenario_then_learner_as_the_claims_table(tmp_path
     for job, (_, learner, scenario) in enumerate(presets):
         fake_run(tmp_path, learner, scenario, [0.3, 0.1, 0.05], name=f"{job}_{learner}_{scenario}")
     runs = find_runs(tmp_path)
-    path, _ = write_report(tmp_path, runs, families, 0.08, (2.5, 3.0), [], also_shown=also_shown)
+    path = write_report(tmp_path, judge(runs, families, 0.08, (2.5, 3.0), also_shown=also_shown), [])
     report = path.read_text()
 
     def pairs(section: str, prefix: str) -> list[str]:

@@ -91,7 +91,8 @@ def test_a_run_with_torque_limits_gets_the_torque_figure(tmp_path):
 @pytest.mark.e2e  # worker processes
 def test_figures_drawn_in_worker_processes_are_the_files_drawn_in_this_one(tmp_path):
     """render_all(workers=2) hands each figure to a process of its own pool: the same names in the same
-    order and the same PNG bytes as drawn one after another here (two scenarios: four figures, two per worker)."""
+    order and the same PNG bytes as drawn one after another here (two scenarios: four figures and two torque tasks
+    that draw none, the runs having no torque limit)."""
     out = tmp_path / "runs"
     for learner, scenario in (("pd_q_first", "nominal"), ("pd_q_third", "nominal"), ("pd_q_first", "initial_error")):
         exp = Experiment.from_overrides(f"learner={learner}", f"scenario={scenario}", "trials=3", "sim.T=1.0")
@@ -106,7 +107,7 @@ def test_figures_drawn_in_worker_processes_are_the_files_drawn_in_this_one(tmp_p
     finally:
         mp.undo()
     assert pools == [2], "the figures were drawn by a pool of two workers"
-    assert len(trial_plots.figure_tasks(find_runs(out), FAMILIES, SHOWN)) == 2 * trial_plots.POOL_MIN_FIGURES
+    assert len(trial_plots.figure_tasks(find_runs(out), FAMILIES, SHOWN)) == 3 * trial_plots.POOL_MIN_FIGURES  # and torque
     assert pooled == here and len(here) == 8, here  # per scenario errors and convergence, PNG and PDF
     for name in (f for f in here if f.endswith(".png")):
         assert (tmp_path / "pooled" / name).read_bytes() == (tmp_path / "here" / name).read_bytes(), name
