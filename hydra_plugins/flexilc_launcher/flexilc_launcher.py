@@ -53,8 +53,10 @@ from hydra_plugins.flexilc_launcher._job import JobRunner
 #: Modules every job imports, loaded once in the fork server that the workers are forked from; the last two
 #: are what numba imports at a process's first compiled call (its BLAS check loads scipy.linalg), about
 #: 0.5 s of each worker's first job otherwise. ``__main__`` (multiprocessing's own default, which a preload list
-#: replaces): the launching script (the ``flexilc`` command, Typer and all), which each worker would otherwise
-#: run again as ``__mp_main__`` when it starts.
+#: replaces): the launching script (the ``flexilc`` command), which each worker otherwise runs again as
+#: ``__mp_main__`` when it starts. CPython honours it from 3.13.8 and 3.14.1 on (gh-126631); before, the fork
+#: server never loads it, and each worker runs the script itself (the ``flexilc`` command: 0.03 s, its imports
+#: being loaded by then).
 PRELOAD = ["__main__", "hydra_plugins.flexilc_launcher.flexilc_launcher", "flexilc.cli.run_job", "flexilc.experiment.experiment",
            "flexilc.config.build", "flexilc.io.parquet", "scipy.linalg", "numba.np.arraymath"]
 #: Loaded as well for a sweep that writes Rerun recordings (:func:`writes_rerun`): Rerun's SDK, and pandas, which
