@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import os
+import pickle
 from enum import Enum
 from pathlib import Path
 
@@ -196,17 +197,20 @@ class JobRunner:
         self.hydra_context, self.task_function = hydra_context, task_function
         self.composer = flexilc_sweeper.JobComposer(hydra_context.config_loader, config)
         self._sets: dict[tuple, ChoiceSet] = {}
+        self._pickled: dict[tuple, bytes] = {}  # sets composed elsewhere, unpickled when a job first needs one
         self._checks: dict = {}  # what flexilc's check of a job computes once (check_job's cache)
 
     def choice_set(self, choices: tuple[str, ...]) -> ChoiceSet:
         """The :class:`ChoiceSet` of ``choices``, composed on first use."""
         if choices not in self._sets:
-            self._sets[choices] = ChoiceSet(self.composer.compose(choices))
+            pickled = self._pickled.pop(choices, None)
+            self._sets[choices] = ChoiceSet(self.composer.compose(choices)) if pickled is None else pickle.loads(pickled)
         return self._sets[choices]
 
-    def add(self, sets: dict[tuple, ChoiceSet]) -> None:
-        """Take the ``sets`` (choices: :class:`ChoiceSet`) the launching process composed for this sweep."""
-        self._sets.update(sets)
+    def add(self, sets: dict[tuple, bytes]) -> None:
+        """Take the ``sets`` (choices: pickled :class:`ChoiceSet`) the launching process composed for this sweep;
+        each is unpickled when a job first needs it (about 30 ms a set, so a worker spends it on its own jobs' sets)."""
+        self._pickled.update(sets)
 
     def _job(self, idx: int, overrides: list[str]) -> tuple[ChoiceSet, DictConfig, DictConfig, list[Override]]:
         parsed, choices, values = self.composer.split(overrides)

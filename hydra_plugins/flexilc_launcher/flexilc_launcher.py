@@ -194,8 +194,8 @@ class _Workers:
     def __init__(self, n: int, state: tuple, runner: JobRunner, jobs: list[list[str]], preload: list[str]):
         """Start ``n`` workers with ``state``; while they start (the fork server loads the ``preload`` modules), this
         process composes the configs of the ``jobs``' sets of choices in their order (``runner``'s
-        :meth:`~hydra_plugins.flexilc_launcher._job.JobRunner.choice_set`), and hands each worker those it
-        made by then; a worker composes the others as it meets them."""
+        :meth:`~hydra_plugins.flexilc_launcher._job.JobRunner.choice_set`) and pickles each, and hands each worker
+        those it made by then; a worker composes the others as it meets them."""
         context = multiprocessing.get_context("forkserver")
         context.set_forkserver_preload(preload)  # the fork server's first start takes it (one per process)
         self.processes, self.pipes = [], []
@@ -210,7 +210,7 @@ class _Workers:
                     break
                 choices = runner.composer.split(overrides)[1]
                 if choices not in sets:
-                    sets[choices] = runner.choice_set(choices)
+                    sets[choices] = pickle.dumps(runner.choice_set(choices))
             blob = pickle.dumps(sets)
             starting.join()
             if len(self.processes) < n:
