@@ -51,7 +51,7 @@ def _at(run: SavedRun, ks=(1, 10, 30)) -> str:
 
 def where_error_sits(run: SavedRun, window: tuple[float, float]) -> str:
     """Time of the largest |e_q| of the last trial and the share of its squared error in ``window``."""
-    df = run.errors
+    df = run.e_q
     last = df[df.trial == df.trial.max()]
     parts = []
     for joint, g in last.groupby("joint"):
@@ -97,7 +97,7 @@ def best_learner_lines(runs: list[SavedRun], kink_s: float) -> list[str]:
         group = [r for r in runs if r.scenario == scenario and len(max_err(r))]
         best = min(group, key=lambda r: max_err(r)[-1])
         e, delta = max_err(best), list(best.config().scenario.delta)
-        df = best.errors
+        df = best.e_q
         last = df[df.trial == df.trial.max()]
         parts = []
         for joint, g in last.groupby("joint"):

@@ -21,6 +21,10 @@ if TYPE_CHECKING:  # pandas comes with the first table read (to_pandas): a sweep
     import pandas as pd
 
 
+#: The columns of errors.parquet that :attr:`SavedRun.e_q` reads.
+E_Q_COLUMNS = ("trial", "joint", "t", "e_q")
+
+
 @dataclass
 class SavedRun:
     """One saved run; Parquet tables are loaded on first use."""
@@ -47,9 +51,23 @@ class SavedRun:
 
     @cached_property
     def errors(self) -> pd.DataFrame:
+        """errors.parquet, every column."""
+        self._check_errors()
+        return read_errors(self.path)
+
+    @cached_property
+    def e_q(self) -> pd.DataFrame:
+        """e_q(t) of every kept trial and joint (:data:`E_Q_COLUMNS` of errors.parquet), what the figures and the
+        report read: those columns alone (a fifth of the table's reading), or taken from :attr:`errors` when
+        that is loaded."""
+        if "errors" in self.__dict__:
+            return self.errors[list(E_Q_COLUMNS)]
+        self._check_errors()
+        return read_errors(self.path, E_Q_COLUMNS)
+
+    def _check_errors(self) -> None:
         if self.histories == "summary":
             raise ConfigError(f"{self.path} was run with output.histories=summary: it has no errors.parquet")
-        return read_errors(self.path)
 
     def config(self):
         """The composed config Hydra saved with the run (``.hydra/config.yaml``)."""

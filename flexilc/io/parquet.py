@@ -23,6 +23,7 @@ are cast to those schemas here, and :func:`read_errors` and :func:`read_summary`
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from contextlib import suppress
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -193,9 +194,10 @@ def write_history(out_dir: Path, history: History, keys: dict, histories: str = 
     return writer.close()[0]
 
 
-def read_errors(run_dir: Path) -> pd.DataFrame:
-    """errors.parquet of ``run_dir``, checked against :data:`~flexilc.io.schema.ERRORS`."""
-    return read_table(Path(run_dir) / ERRORS_FILE, ERRORS).to_pandas()
+def read_errors(run_dir: Path, columns: Sequence[str] | None = None) -> pd.DataFrame:
+    """errors.parquet of ``run_dir`` (only its ``columns``, None: all), checked against
+    :data:`~flexilc.io.schema.ERRORS`."""
+    return read_table(Path(run_dir) / ERRORS_FILE, ERRORS, columns).to_pandas()
 
 
 def read_summary(run_dir: Path) -> pd.DataFrame:

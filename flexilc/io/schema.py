@@ -19,7 +19,7 @@ dictionary-encoded; it keeps columns it does not know (a collected sweep's swept
 from __future__ import annotations
 
 import difflib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -182,8 +182,9 @@ def check_columns(path: Path, kind: FileKind, found: pa.Schema | Iterable[str]) 
                                          f"{_family(field.type)}{unit}")
 
 
-def read_table(path: Path, kind: FileKind) -> pa.Table:
-    """The Parquet file at ``path``, read after :func:`check_columns` on its footer.
+def read_table(path: Path, kind: FileKind, columns: Sequence[str] | None = None) -> pa.Table:
+    """The Parquet file at ``path`` (only its ``columns``, None: all), read after :func:`check_columns` on its
+    footer (every column ``kind`` declares is checked, whichever are read).
 
     Raises
     ------
@@ -195,4 +196,4 @@ def read_table(path: Path, kind: FileKind) -> pa.Table:
     """
     with pq.ParquetFile(path) as file:  # the footer is read once, for the check and the read
         check_columns(path, kind, file.schema_arrow)
-        return file.read()
+        return file.read(columns=None if columns is None else list(columns))

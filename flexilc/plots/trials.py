@@ -26,7 +26,7 @@ def error_time_figure(runs: list[SavedRun], trials: list[int], out_dir: Path, st
                                  sharex=True, sharey="row", squeeze=False, layout="constrained")
         cmap = plt.get_cmap("viridis")
         for c, run in enumerate(runs):
-            df = run.errors
+            df = run.e_q
             present = set(df.trial.unique())  # output.histories=last keeps the last trial only
             shown = sorted({k for k in trials if k in present} | {int(df.trial.max())})
             for r in range(n_joints):
