@@ -58,7 +58,7 @@ class SavedRun:
     @cached_property
     def e_q(self) -> pd.DataFrame:
         """e_q(t) of every kept trial and joint (:data:`E_Q_COLUMNS` of errors.parquet), what the figures and the
-        report read: those columns alone (a fifth of the table's reading), or taken from :attr:`errors` when
+        report read: those columns alone (under a third of the whole table's reading time), or taken from :attr:`errors` when
         that is loaded."""
         if "errors" in self.__dict__:
             return self.errors[list(E_Q_COLUMNS)]
