@@ -1,13 +1,13 @@
 """The C allocator's hold on freed memory (glibc's ``malloc``; where the C library is another, both do nothing).
 
 A run kept in memory writes its history into arrays of a few MB (the paper's arm, 30 trials: the states 5.5 MB,
-the errors 4.1 MB, 13 MB in all). glibc serves a request over its mmap threshold with a fresh ``mmap`` and
-unmaps it when it is freed, so the next run of the same size faults every page in again: about 2 000 page
-faults, 7-9 ms of a 50 ms run of :data:`flexilc.apps.bench.RUN_COST` on a 2-core VM. glibc raises the threshold
-to the size of a chunk it unmaps, but a request of that same size still goes to ``mmap``, so runs of one size
-never reuse each other's memory. :func:`keep_freed_memory` pins both thresholds at the largest values glibc's
-own adjustment reaches, so that arrays up to :data:`MMAP_THRESHOLD` come from the heap and what a run frees
-stays for the next; :func:`release_memory` hands the free heap back.
+the errors 4.1 MB, 13 MB in all). glibc hands memory of that size back to the system when it is freed (a chunk
+over its mmap threshold is unmapped, free memory at the heap's top over its trim threshold is trimmed), and its
+dynamic thresholds did not settle for runs of one size: the next run faulted its pages in again, about 2 000
+page faults, 7-9 ms of a 50 ms run of :data:`flexilc.apps.bench.RUN_COST` on a 2-core VM (pinning only one of the
+two thresholds left 2 109 and 2 490). :func:`keep_freed_memory` pins both at the largest values glibc's own
+adjustment reaches, so that arrays up to :data:`MMAP_THRESHOLD` come from the heap and what a run frees stays for
+the next (no fault); :func:`release_memory` hands the free heap back.
 """
 
 from __future__ import annotations
