@@ -70,19 +70,20 @@ def execute(cfg: DictConfig, out_dir: Path, job: dict | None = None, cache=None,
     if exp is None:
         try:
             exp = Experiment.from_config(cfg, cache=cache)
-            sinks = check_sinks(cfg.output)
+            entries = check_sinks(cfg.output)
         except ConfigError as exc:
             record.fail(str(exc))
             raise
     else:
-        sinks = checked_sinks(cfg, {} if checks is None else checks)
+        entries = checked_sinks(cfg, {} if checks is None else checks)
     for message in exp.warnings:
         print(f"flexilc: warning: {message}", file=sys.stderr)
     with stop:  # a signal ends the run after the current trial; the writes complete
         try:
             with progress(exp.trials, f"{exp.keys['learner']}/{exp.keys['scenario']}", cfg.output.progress) as bar:
                 outcome = exp.run_to(out_dir, rerun=cfg.output.rerun, histories=cfg.output.histories,
-                                     on_trial=lambda k: bar.update(), should_stop=stop, record=record, sinks=sinks)
+                                     on_trial=lambda k: bar.update(), should_stop=stop, record=record,
+                                     sink_entries=entries)
         except Exception as exc:  # the outputs were dropped; say so instead of leaving `running`
             record.fail(f"{type(exc).__name__}: {exc}")
             raise

@@ -158,10 +158,10 @@ class Experiment:
 
     def run_to(self, out_dir: str | Path, rerun: bool = True, histories: str = "all",
                on_trial: Callable[[int], None] | None = None, should_stop: Callable[[], bool] | None = None,
-               record: RunRecord | None = None, sinks: dict | None = None, **info) -> Outcome:
+               record: RunRecord | None = None, sink_entries: dict | None = None, **info) -> Outcome:
         """Run the trials and stream each finished one to the files of :meth:`save`, so memory does not
         grow with ``trials`` (the command line's path); returns how the run ended. ``record`` is
-        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first); ``sinks``, the
+        ``out_dir``'s run.json when the caller started it (``flexilc run``: ``running`` first); ``sink_entries``, the
         entries :func:`~flexilc.experiment.sinks.check_sinks` returned for the config's ``output`` node when the
         caller checked it already (a sweep's job: its check did), else they are resolved here. Each trial's
         saturated fraction counts against the true loop's torque limits (:attr:`History.u_max
@@ -178,7 +178,7 @@ class Experiment:
                     on_trial(trial.first_trial)
         empty = History.empty(self.loop.grid.t, reference, self.keys, u_max=self.loop.u_max)
         self._write(record or RunRecord(out_dir), empty, counted(), outcome, rerun, histories, info, planned=self.trials,
-                    entries=sinks)
+                    entries=sink_entries)
         return outcome
 
     def _write(self, record: RunRecord, empty: History, trials, outcome: Outcome, rerun: bool, histories: str,
